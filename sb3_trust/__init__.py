@@ -1,0 +1,16 @@
+"""sb3-trust: trust-region and proximal on-policy RL (TRPO, PPO, A2C) for Stable-Baselines3."""
+
+# gymnasium-robotics registers the Fetch environments on import; doing it here means
+# `import sb3_trust` is the only step a user needs before `gym.make("FetchReach-v4")`.
+import gymnasium as gym
+import gymnasium_robotics
+
+from sb3_trust.a2c import A2C
+from sb3_trust.ppo import PPO
+from sb3_trust.trpo import TRPO
+
+gym.register_envs(gymnasium_robotics)
+
+__version__ = "0.1.0"
+
+__all__ = ["A2C", "PPO", "TRPO", "__version__"]

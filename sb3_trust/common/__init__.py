@@ -1,0 +1,1 @@
+"""Building blocks shared by sb3-trust's algorithms."""

@@ -1,0 +1,286 @@
+"""What TRPO, PPO and A2C share: rollout collection, advantages, flat rollout tensors, parameter split.
+
+Rollout collection follows SB3's ``OnPolicyAlgorithm.collect_rollouts`` step for step (callbacks, episode
+statistics, clipping, truncation bootstrapping) but does per step only what must be done per step: one actor
+forward pass and the environment step. Values, log-probabilities, the values of truncated episodes' final
+observations, normalization statistics and reward scaling are computed for the whole rollout at its end, in
+batched passes, then GAE. The policy's parameters do not change during collection, so batching gives the same
+values and log-probabilities as SB3's per-step computation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import DictRolloutBuffer, RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv
+from torch import nn
+
+from sb3_trust.common.advantages import compute_gae
+from sb3_trust.common.distributions import fisher_outputs
+from sb3_trust.common.policies import TrustActorCriticPolicy
+from sb3_trust.common.validation import check_number
+
+# rows per batched forward pass at the end of a rollout (bounds memory for large n_steps * n_envs)
+_EVAL_CHUNK = 8192
+
+TensorObs = th.Tensor | dict[str, th.Tensor]
+
+
+@dataclass
+class RolloutTensors:
+    """A rollout flattened to ``n_steps * n_envs`` rows (row ``t * n_envs + e``), as tensors."""
+
+    observations: TensorObs
+    actions: th.Tensor
+    old_values: th.Tensor
+    old_log_prob: th.Tensor
+    advantages: th.Tensor
+    returns: th.Tensor
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    def rows(self, index: th.Tensor | slice) -> RolloutTensors:
+        obs = self.observations
+        return RolloutTensors(
+            observations={k: v[index] for k, v in obs.items()} if isinstance(obs, dict) else obs[index],
+            actions=self.actions[index],
+            old_values=self.old_values[index],
+            old_log_prob=self.old_log_prob[index],
+            advantages=self.advantages[index],
+            returns=self.returns[index],
+        )
+
+
+def _flat_obs(observations: np.ndarray | dict[str, np.ndarray], device: th.device) -> TensorObs:
+    if isinstance(observations, dict):
+        return {k: th.as_tensor(v.reshape(-1, *v.shape[2:]), device=device) for k, v in observations.items()}
+    return th.as_tensor(observations.reshape(-1, *observations.shape[2:]), device=device)
+
+
+def _obs_rows(obs: TensorObs, start: int, stop: int) -> TensorObs:
+    return {k: v[start:stop] for k, v in obs.items()} if isinstance(obs, dict) else obs[start:stop]
+
+
+def _stack_obs(observations: list[Any]) -> np.ndarray | dict[str, np.ndarray]:
+    if isinstance(observations[0], dict):
+        return {k: np.stack([o[k] for o in observations]) for k in observations[0]}
+    return np.stack(observations)
+
+
+def split_actor_critic_parameters(policy: ActorCriticPolicy) -> tuple[list[nn.Parameter], list[nn.Parameter]]:
+    """Split a policy's parameters into those the action distribution depends on (the actor's) and the rest.
+
+    Found from the autograd graph of the distribution on a sample observation, not from parameter names, so
+    a custom ``ActorCriticPolicy`` (another trunk, a shared backbone) is split correctly: parameters shared
+    by actor and critic count as the actor's.
+    """
+    sample = _stack_obs([policy.observation_space.sample() for _ in range(2)])
+    obs, _ = policy.obs_to_tensor(sample)
+    params = [p for p in policy.parameters() if p.requires_grad]
+    with th.enable_grad():
+        distribution = policy.get_distribution(obs)
+        found = fisher_outputs(distribution)
+        outputs = found[0] if found is not None else [distribution.log_prob(distribution.get_actions().detach())]
+        grads = th.autograd.grad(sum(o.sum() for o in outputs), params, allow_unused=True)  # type: ignore[arg-type]
+    actor = [p for p, g in zip(params, grads, strict=True) if g is not None]
+    actor_ids = {id(p) for p in actor}
+    critic = [p for p in params if id(p) not in actor_ids]
+    return actor, critic
+
+
+class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
+    """SB3's ``OnPolicyAlgorithm`` with sb3-trust's rollout collection; TRPO, PPO and A2C derive from it."""
+
+    policy: ActorCriticPolicy
+
+    def _validate_common(self, batch_size: int | None) -> None:
+        """Checks shared by all three algorithms; run in ``__init__`` before any environment step."""
+        check_number("n_steps", self.n_steps, low=1, integer=True)
+        check_number("gamma", self.gamma, low=0.0, high=1.0)
+        check_number("gae_lambda", self.gae_lambda, low=0.0, high=1.0)
+        check_number("learning_rate", self.learning_rate, low=0.0, low_open=True)
+        if batch_size is not None:
+            check_number("batch_size", batch_size, low=1, integer=True)
+            if self.env is not None and batch_size > self.n_steps * self.env.num_envs:
+                raise ValueError(
+                    f"batch_size must be at most n_steps * n_envs = {self.n_steps} * {self.env.num_envs} = "
+                    f"{self.n_steps * self.env.num_envs}, got {batch_size}"
+                )
+
+    # --- collection --------------------------------------------------------------------------------------
+
+    def collect_rollouts(
+        self,
+        env: VecEnv,
+        callback: BaseCallback,
+        rollout_buffer: RolloutBuffer,
+        n_rollout_steps: int,
+    ) -> bool:
+        """Fill ``rollout_buffer`` with ``n_rollout_steps`` steps per environment, then compute advantages.
+
+        Callbacks see every step (``on_step`` with ``new_obs``, ``rewards``, ``dones``, ``infos`` and
+        ``actions`` in ``locals``); values and log-probabilities are filled in after the last step.
+
+        :return: False if a callback stopped training, True otherwise
+        """
+        if self._last_obs is None:
+            raise RuntimeError("collect_rollouts needs a first observation: call learn(), which resets the env")
+        policy = self.policy
+        policy.set_training_mode(False)
+        rollout_buffer.reset()
+        if self.use_sde:
+            policy.reset_noise(env.num_envs)
+        callback.on_rollout_start()
+
+        sample_actions = policy.sample_actions if isinstance(policy, TrustActorCriticPolicy) else _sb3_sample(policy)
+        is_box = isinstance(self.action_space, spaces.Box)
+        low, high = (self.action_space.low, self.action_space.high) if is_box else (None, None)  # type: ignore[attr-defined]
+        truncated_final_obs: list[tuple[int, int, Any]] = []
+
+        new_obs: Any = self._last_obs
+        dones: np.ndarray = self._last_episode_starts  # type: ignore[assignment]
+        for step in range(n_rollout_steps):
+            if self.use_sde and self.sde_sample_freq > 0 and step % self.sde_sample_freq == 0:
+                policy.reset_noise(env.num_envs)
+
+            with th.no_grad():
+                actions = sample_actions(obs_as_tensor(self._last_obs, self.device)).cpu().numpy()
+            clipped_actions = actions
+            if is_box:
+                clipped_actions = (
+                    policy.unscale_action(actions) if policy.squash_output else np.clip(actions, low, high)
+                )
+
+            new_obs, rewards, dones, infos = env.step(clipped_actions)
+            self.num_timesteps += env.num_envs
+
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+
+            self._store(rollout_buffer, step, actions, rewards)
+            for idx in np.flatnonzero(dones):
+                info = infos[idx]
+                if info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
+                    truncated_final_obs.append((step, int(idx), info["terminal_observation"]))
+            self._last_obs = new_obs
+            self._last_episode_starts = dones
+
+        rollout_buffer.pos = rollout_buffer.buffer_size
+        rollout_buffer.full = True
+        self._finish_rollout(rollout_buffer, new_obs, dones, truncated_final_obs)
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
+
+    def _store(self, buffer: RolloutBuffer, step: int, actions: np.ndarray, rewards: np.ndarray) -> None:
+        if isinstance(buffer, DictRolloutBuffer):
+            for key, value in self._last_obs.items():  # type: ignore[union-attr]
+                buffer.observations[key][step] = value.reshape(buffer.observations[key][step].shape)
+        else:
+            buffer.observations[step] = np.reshape(self._last_obs, buffer.observations[step].shape)  # type: ignore[arg-type]
+        buffer.actions[step] = actions.reshape(buffer.actions[step].shape)
+        buffer.rewards[step] = rewards
+        buffer.episode_starts[step] = self._last_episode_starts
+
+    def _finish_rollout(
+        self,
+        buffer: RolloutBuffer,
+        last_obs: Any,
+        last_dones: np.ndarray,
+        truncated_final_obs: list[tuple[int, int, Any]],
+    ) -> None:
+        """Batched end-of-rollout work: statistics, values, log-probabilities, bootstrapping, GAE."""
+        policy = self.policy
+        if isinstance(policy, TrustActorCriticPolicy):
+            # Statistics change only here, between collection and training, so that the policy that
+            # training starts from is exactly the one whose log-probabilities are stored below.
+            policy.update_normalization(buffer.observations)
+            if policy.reward_scaler is not None:
+                buffer.rewards[:] = self._scale_rewards(policy, buffer.rewards, buffer.episode_starts, last_dones)
+
+        obs = _flat_obs(buffer.observations, self.device)
+        actions = self._actions_tensor(buffer.actions.reshape(-1, *buffer.actions.shape[2:]))
+        values = th.empty(len(actions))
+        log_probs = th.empty(len(actions))
+        with th.no_grad():
+            for start in range(0, len(actions), _EVAL_CHUNK):
+                stop = start + _EVAL_CHUNK
+                chunk_values, chunk_log_prob, _ = policy.evaluate_actions(
+                    _obs_rows(obs, start, stop),
+                    actions[start:stop],
+                )
+                values[start:stop] = chunk_values.flatten().cpu()
+                log_probs[start:stop] = chunk_log_prob.cpu()
+            buffer.values[:] = values.numpy().reshape(buffer.values.shape)
+            buffer.log_probs[:] = log_probs.numpy().reshape(buffer.log_probs.shape)
+
+            # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
+            if truncated_final_obs:
+                final_obs, _ = policy.obs_to_tensor(_stack_obs([o for _, _, o in truncated_final_obs]))
+                final_values = policy.predict_values(final_obs).flatten().cpu().numpy()
+                for (step, idx, _), value in zip(truncated_final_obs, final_values, strict=True):
+                    buffer.rewards[step, idx] += self.gamma * value
+            last_values = policy.predict_values(obs_as_tensor(last_obs, self.device)).flatten().cpu().numpy()
+
+        buffer.advantages[:], buffer.returns[:] = compute_gae(
+            buffer.rewards,
+            buffer.values,
+            buffer.episode_starts,
+            last_values,
+            last_dones,
+            self.gamma,
+            self.gae_lambda,
+        )
+
+    def _scale_rewards(
+        self, policy: TrustActorCriticPolicy, rewards: np.ndarray, episode_starts: np.ndarray, last_dones: np.ndarray
+    ) -> np.ndarray:
+        scaler = policy.reward_scaler
+        assert scaler is not None  # checked by the caller
+        # step t ends an episode when step t + 1 starts one
+        ends = np.concatenate([episode_starts[1:], last_dones[None].astype(np.float32)])
+        return np.stack([scaler.scale(r, d, self.gamma) for r, d in zip(rewards, ends, strict=True)])
+
+    def _actions_tensor(self, actions: np.ndarray) -> th.Tensor:
+        tensor = th.as_tensor(actions, device=self.device)
+        if isinstance(self.action_space, spaces.Discrete):
+            return tensor.long().flatten()
+        return tensor
+
+    def rollout_tensors(self) -> RolloutTensors:
+        """The current rollout buffer, flattened, as tensors on the algorithm's device."""
+        buffer = self.rollout_buffer
+
+        def flat(array: np.ndarray) -> th.Tensor:
+            return th.as_tensor(array.reshape(-1), device=self.device)
+
+        return RolloutTensors(
+            observations=_flat_obs(buffer.observations, self.device),
+            actions=self._actions_tensor(buffer.actions.reshape(-1, *buffer.actions.shape[2:])),
+            old_values=flat(buffer.values),
+            old_log_prob=flat(buffer.log_probs),
+            advantages=flat(buffer.advantages),
+            returns=flat(buffer.returns),
+        )
+
+
+def _sb3_sample(policy: ActorCriticPolicy):
+    """Action sampling for a policy that is not one of ours (e.g. loaded from an SB3 or sb3-contrib zip)."""
+
+    def sample(obs: TensorObs) -> th.Tensor:
+        actions = policy.get_distribution(obs).get_actions(deterministic=False)
+        return actions.reshape((-1, *policy.action_space.shape))  # type: ignore[misc]
+
+    return sample

@@ -1,0 +1,238 @@
+"""The specification's actor-critic networks, as SB3 ``ActorCriticPolicy`` subclasses.
+
+- :class:`TrustActorCriticPolicy`: separate actor and critic MLPs (default two 256-unit Tanh layers each), a
+  linear mean head and a state-independent log-std initialised at 0 (SB3's ``log_std`` parameter). Used by
+  PPO and TRPO.
+- :class:`SharedActorCriticPolicy`: the specification's A2C network, one shared trunk (default two 256-unit
+  ReLU layers) feeding an actor head and a critic head.
+
+Both keep SB3's ``net_arch`` / ``activation_fn`` arguments, add in-model observation normalization
+(``normalize_observations=True``) and return-based reward scaling (``normalize_rewards=True``) whose
+statistics are buffers of the policy (saved in the zip), and replace SB3's distribution objects by closed-form
+expressions on the hot paths (diagonal Gaussian, categorical); every other case goes through SB3's code.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.distributions import CategoricalDistribution, DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+
+from sb3_trust.common.distributions import categorical_log_prob_entropy, gaussian_entropy, gaussian_log_prob
+from sb3_trust.common.normalization import ObservationNormalizer, RewardScaler
+
+SPEC_ACTOR_CRITIC_ARCH: dict[str, list[int]] = {"pi": [256, 256], "vf": [256, 256]}
+SPEC_SHARED_ARCH: list[int] = [256, 256]
+
+
+class SharedMlpExtractor(nn.Module):
+    """One MLP trunk whose output feeds both the actor head and the critic head.
+
+    :param feature_dim: input size
+    :param net_arch: sizes of the trunk's hidden layers
+    :param activation_fn: activation after each hidden layer
+    """
+
+    def __init__(self, feature_dim: int, net_arch: list[int], activation_fn: type[nn.Module]) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        last = feature_dim
+        for width in net_arch:
+            layers += [nn.Linear(last, width), activation_fn()]
+            last = width
+        self.shared_net = nn.Sequential(*layers)
+        self.latent_dim_pi = last
+        self.latent_dim_vf = last
+
+    def forward(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        latent = self.shared_net(features)
+        return latent, latent
+
+    def forward_actor(self, features: th.Tensor) -> th.Tensor:
+        return self.shared_net(features)
+
+    def forward_critic(self, features: th.Tensor) -> th.Tensor:
+        return self.shared_net(features)
+
+
+class TrustActorCriticPolicy(ActorCriticPolicy):
+    """The specification's actor-critic policy (PPO, TRPO).
+
+    Takes every argument of SB3's ``ActorCriticPolicy``; the defaults that differ are ``net_arch``
+    (``dict(pi=[256, 256], vf=[256, 256])``) and the two below.
+
+    :param normalize_observations: normalize observations with running mean and variance kept in the policy's
+        state (updated only from collected rollouts), clipped to ``[-clip_observations, clip_observations]``
+    :param normalize_rewards: scale rewards by the running std of the discounted return (statistics kept in
+        the policy's state)
+    :param clip_observations: clip range of normalized observations
+    """
+
+    obs_normalizer: ObservationNormalizer | None
+    reward_scaler: RewardScaler | None
+    default_net_arch: Any = SPEC_ACTOR_CRITIC_ARCH
+    default_activation_fn: type[nn.Module] = nn.Tanh
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        activation_fn: type[nn.Module] | None = None,
+        *args: Any,
+        normalize_observations: bool = False,
+        normalize_rewards: bool = False,
+        clip_observations: float = 10.0,
+        **kwargs: Any,
+    ) -> None:
+        if net_arch is None:
+            net_arch = self.default_net_arch.copy()
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch,
+            activation_fn or self.default_activation_fn,
+            *args,
+            **kwargs,
+        )
+        self.normalize_observations = normalize_observations
+        self.normalize_rewards = normalize_rewards
+        self.clip_observations = clip_observations
+        self.obs_normalizer = (
+            ObservationNormalizer(observation_space, clip_observations) if normalize_observations else None
+        )
+        self.reward_scaler = RewardScaler() if normalize_rewards else None
+        # exact type checks: subclasses of these (SAC's squashed Gaussian) have other formulas
+        self._is_gaussian = type(self.action_dist) is DiagGaussianDistribution
+        self._is_categorical = type(self.action_dist) is CategoricalDistribution
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            normalize_observations=self.normalize_observations,
+            normalize_rewards=self.normalize_rewards,
+            clip_observations=self.clip_observations,
+        )
+        return data
+
+    # --- normalization ----------------------------------------------------------------------------------
+
+    def normalize_obs(self, obs: PyTorchObs) -> PyTorchObs:
+        return obs if self.obs_normalizer is None else self.obs_normalizer(obs)
+
+    def update_normalization(self, observations: np.ndarray | dict[str, np.ndarray]) -> None:
+        """Merge freshly collected observations into the running statistics (a no-op when off)."""
+        if self.obs_normalizer is not None:
+            self.obs_normalizer.update(observations)
+
+    # --- features -----------------------------------------------------------------------------------------
+
+    def extract_features(  # type: ignore[override]
+        self, obs: PyTorchObs, features_extractor: BaseFeaturesExtractor | None = None
+    ) -> th.Tensor | tuple[th.Tensor, th.Tensor]:
+        return super().extract_features(self.normalize_obs(obs), features_extractor)
+
+    def _latents(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        features = self.extract_features(obs)
+        if self.share_features_extractor:
+            return self.mlp_extractor(features)
+        pi_features, vf_features = features
+        return self.mlp_extractor.forward_actor(pi_features), self.mlp_extractor.forward_critic(vf_features)
+
+    def _latent_pi(self, obs: PyTorchObs) -> th.Tensor:
+        features = BaseModel.extract_features(self, self.normalize_obs(obs), self.pi_features_extractor)
+        return self.mlp_extractor.forward_actor(features)
+
+    # --- SB3 interface, with closed forms where they apply ------------------------------------------------
+
+    def forward(self, obs: th.Tensor, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        if not self._is_gaussian:
+            return super().forward(obs, deterministic)
+        latent_pi, latent_vf = self._latents(obs)
+        mean = self.action_net(latent_pi)
+        actions = mean if deterministic else mean + th.randn_like(mean) * self.log_std.exp()
+        return actions, self.value_net(latent_vf), gaussian_log_prob(actions, mean, self.log_std)
+
+    def sample_actions(self, obs: PyTorchObs) -> th.Tensor:
+        """Stochastic actions from the actor alone (no critic pass), as used during rollout collection."""
+        latent_pi = self._latent_pi(obs)
+        if self._is_gaussian:
+            mean = self.action_net(latent_pi)
+            return mean + th.randn_like(mean) * self.log_std.exp()
+        actions = self._get_action_dist_from_latent(latent_pi).get_actions(deterministic=False)
+        return actions.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
+
+    def evaluate_actions(self, obs: PyTorchObs, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+        if not (self._is_gaussian or self._is_categorical):
+            return super().evaluate_actions(obs, actions)
+        latent_pi, latent_vf = self._latents(obs)
+        values = self.value_net(latent_vf)
+        if self._is_gaussian:
+            mean = self.action_net(latent_pi)
+            return values, gaussian_log_prob(actions, mean, self.log_std), gaussian_entropy(self.log_std, len(mean))
+        log_prob, entropy = categorical_log_prob_entropy(self.action_net(latent_pi), actions)
+        return values, log_prob, entropy
+
+    def get_distribution(self, obs: PyTorchObs):
+        return self._get_action_dist_from_latent(self._latent_pi(obs))
+
+    def predict_values(self, obs: PyTorchObs) -> th.Tensor:
+        features = BaseModel.extract_features(self, self.normalize_obs(obs), self.vf_features_extractor)
+        return self.value_net(self.mlp_extractor.forward_critic(features))
+
+
+class MultiInputTrustActorCriticPolicy(TrustActorCriticPolicy):
+    """:class:`TrustActorCriticPolicy` for ``Dict`` observations (goal-conditioned robot environments):
+    the entries are flattened and concatenated by SB3's ``CombinedExtractor``."""
+
+    def __init__(
+        self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any
+    ):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
+class SharedActorCriticPolicy(TrustActorCriticPolicy):
+    """The specification's A2C network: a shared MLP trunk (default two 256-unit ReLU layers), a linear actor
+    head and a linear critic head.
+
+    ``net_arch`` as a list gives the trunk's layer sizes; as ``dict(pi=[...], vf=[...])`` it builds SB3's
+    separate networks instead (useful to compare with SB3's A2C at an identical network).
+    """
+
+    default_net_arch: Any = SPEC_SHARED_ARCH
+    default_activation_fn: type[nn.Module] = nn.ReLU
+
+    def _build_mlp_extractor(self) -> None:
+        if isinstance(self.net_arch, dict):
+            super()._build_mlp_extractor()
+            return
+        self.mlp_extractor = SharedMlpExtractor(  # type: ignore[assignment]
+            self.features_dim, list(self.net_arch), self.activation_fn
+        )
+
+
+class MultiInputSharedActorCriticPolicy(SharedActorCriticPolicy):
+    """:class:`SharedActorCriticPolicy` for ``Dict`` observations."""
+
+    def __init__(
+        self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any
+    ):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
+__all__ = [
+    "MultiInputSharedActorCriticPolicy",
+    "MultiInputTrustActorCriticPolicy",
+    "SharedActorCriticPolicy",
+    "SharedMlpExtractor",
+    "TrustActorCriticPolicy",
+]

@@ -1,0 +1,311 @@
+"""Proximal Policy Optimization, to the specification's defaults."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import FloatSchedule, explained_variance
+from torch.nn import functional as F
+
+from sb3_trust.common.on_policy import TrustOnPolicyAlgorithm, split_actor_critic_parameters
+from sb3_trust.common.validation import check_number
+from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
+
+SelfPPO = TypeVar("SelfPPO", bound="PPO")
+
+# bounds of the KL-adaptive learning rate, and its factor (rsl_rl's values)
+ADAPTIVE_LR_MIN, ADAPTIVE_LR_MAX, ADAPTIVE_LR_FACTOR = 1e-5, 1e-2, 1.5
+
+
+class PPO(TrustOnPolicyAlgorithm):
+    """
+    Proximal Policy Optimization (clipped surrogate objective)
+
+    Paper: https://arxiv.org/abs/1707.06347 (Schulman et al., 2017)
+    Code: the specification's PPO (``shared/spec/on-policy-rl.txt``) with SB3's interface; options from SB3,
+    CleanRL and rsl_rl (https://github.com/leggedrobotics/rsl_rl).
+
+    Defaults are the specification's: learning rate 3e-4, 2048 steps per rollout, minibatches of 64, 10 epochs,
+    gamma 0.99, GAE lambda 0.95, clip range 0.2, value coefficient 0.5, entropy coefficient 0.01, gradient
+    norm clipped to 0.5 over every trainable parameter (log-std included), advantages normalized over the
+    whole rollout, and the specification's network (``MlpPolicy``: separate 256-256 Tanh actor and critic).
+
+    :param policy: The policy model to use (``"MlpPolicy"``, ``"MultiInputPolicy"`` or a policy class)
+    :param env: The environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: The learning rate, constant or a schedule of the progress remaining (1 to 0)
+    :param n_steps: The number of steps to run for each environment per update
+    :param batch_size: Minibatch size
+    :param n_epochs: Number of passes over the rollout per update
+    :param gamma: Discount factor
+    :param gae_lambda: Factor for the bias-variance trade-off of the Generalized Advantage Estimator
+    :param clip_range: Clipping parameter of the probability ratio, constant or a schedule
+    :param clip_range_vf: Clipping parameter of the value function around the rollout's values (in reward
+        units), constant or a schedule; ``None`` (default) disables value clipping
+    :param normalize_advantage: Whether to normalize the advantages over the whole rollout
+    :param ent_coef: Entropy coefficient of the loss
+    :param vf_coef: Value function coefficient of the loss
+    :param max_grad_norm: Maximum norm of the gradient over all trainable parameters (``None``: no clipping)
+    :param use_sde: Whether to use generalized State Dependent Exploration (gSDE)
+    :param sde_sample_freq: Sample a new gSDE noise matrix every n steps (-1: only at the rollout's start)
+    :param rollout_buffer_class: Rollout buffer class to use. If ``None``, it will be automatically selected.
+    :param rollout_buffer_kwargs: Keyword arguments to pass to the rollout buffer on creation
+    :param target_kl: Early stopping: before each gradient step the approximate KL
+        (``mean((r - 1) - log r)``, http://joschu.net/blog/kl-approx.html) between the rollout policy and the
+        current one is measured on the minibatch, and the update stops when it exceeds ``1.5 * target_kl``
+        (SB3's rule). ``None`` (default): no early stopping.
+    :param desired_kl: KL-adaptive learning rate (rsl_rl's ``schedule="adaptive"``): after each gradient step the
+        learning rate is divided by 1.5 when the approximate KL exceeds ``2 * desired_kl`` and multiplied by 1.5
+        when it is below ``desired_kl / 2``, within [1e-5, 1e-2]. Replaces the ``learning_rate`` schedule after
+        the first step. ``None`` (default): off.
+    :param critic_learning_rate: A separate learning rate (constant or schedule) for the critic's parameters;
+        ``None`` (default): the critic uses ``learning_rate``. Parameters shared by actor and critic take the
+        actor's rate.
+    :param stats_window_size: Window size for the rollout logging (episodes averaged)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation
+    :param verbose: the verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+
+    def __init__(
+        self,
+        policy: str | type[ActorCriticPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 3e-4,
+        n_steps: int = 2048,
+        batch_size: int = 64,
+        n_epochs: int = 10,
+        gamma: float = 0.99,
+        gae_lambda: float = 0.95,
+        clip_range: float | Schedule = 0.2,
+        clip_range_vf: float | Schedule | None = None,
+        normalize_advantage: bool = True,
+        ent_coef: float = 0.01,
+        vf_coef: float = 0.5,
+        max_grad_norm: float | None = 0.5,
+        use_sde: bool = False,
+        sde_sample_freq: int = -1,
+        rollout_buffer_class: type[RolloutBuffer] | None = None,
+        rollout_buffer_kwargs: dict[str, Any] | None = None,
+        target_kl: float | None = None,
+        desired_kl: float | None = None,
+        critic_learning_rate: float | Schedule | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        check_number("n_epochs", n_epochs, low=1, integer=True)
+        check_number("clip_range", clip_range, low=0.0, low_open=True)
+        check_number("clip_range_vf", clip_range_vf, low=0.0, low_open=True, allow_none=True)
+        check_number("ent_coef", ent_coef)
+        check_number("vf_coef", vf_coef, low=0.0)
+        check_number("max_grad_norm", max_grad_norm, low=0.0, low_open=True, allow_none=True)
+        check_number("target_kl", target_kl, low=0.0, low_open=True, allow_none=True)
+        check_number("desired_kl", desired_kl, low=0.0, low_open=True, allow_none=True)
+        check_number("critic_learning_rate", critic_learning_rate, low=0.0, low_open=True, allow_none=True)
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            n_steps=n_steps,
+            gamma=gamma,
+            gae_lambda=gae_lambda,
+            ent_coef=ent_coef,
+            vf_coef=vf_coef,
+            max_grad_norm=max_grad_norm,  # type: ignore[arg-type]
+            use_sde=use_sde,
+            sde_sample_freq=sde_sample_freq,
+            rollout_buffer_class=rollout_buffer_class,
+            rollout_buffer_kwargs=rollout_buffer_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            _init_setup_model=False,
+            supported_action_spaces=(spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary),
+        )
+        self.batch_size = batch_size
+        self.n_epochs = n_epochs
+        self.clip_range = clip_range
+        self.clip_range_vf = clip_range_vf
+        self.normalize_advantage = normalize_advantage
+        self.target_kl = target_kl
+        self.desired_kl = desired_kl
+        self.critic_learning_rate = critic_learning_rate
+        self._validate_common(batch_size)
+        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
+            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.clip_range = FloatSchedule(self.clip_range)
+        if self.clip_range_vf is not None:
+            self.clip_range_vf = FloatSchedule(self.clip_range_vf)
+        self.critic_lr_schedule = (
+            None if self.critic_learning_rate is None else FloatSchedule(self.critic_learning_rate)
+        )
+        self.adaptive_learning_rate: float | None = None
+        if self.critic_lr_schedule is not None:
+            # two parameter groups: [actor (and shared) parameters, critic-only parameters]
+            actor, critic = split_actor_critic_parameters(self.policy)
+            self.policy.optimizer = self.policy.optimizer_class(  # type: ignore[call-arg]
+                [{"params": actor}, {"params": critic, "lr": self.critic_lr_schedule(1)}],  # type: ignore[arg-type]
+                lr=self.lr_schedule(1),
+                **self.policy.optimizer_kwargs,
+            )
+
+    def _update_learning_rate(self, optimizers: list[th.optim.Optimizer] | th.optim.Optimizer) -> None:
+        progress = self._current_progress_remaining
+        actor_lr = (
+            self.adaptive_learning_rate if self.adaptive_learning_rate is not None else self.lr_schedule(progress)
+        )
+        self._set_learning_rates(actor_lr)
+        self.logger.record("train/learning_rate", actor_lr)
+        if self.critic_lr_schedule is not None:
+            self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(progress))
+
+    def _set_learning_rates(self, actor_lr: float) -> None:
+        groups = self.policy.optimizer.param_groups
+        groups[0]["lr"] = actor_lr
+        if self.critic_lr_schedule is not None:
+            groups[1]["lr"] = self.critic_lr_schedule(self._current_progress_remaining)
+        else:
+            for group in groups[1:]:
+                group["lr"] = actor_lr
+
+    def train(self) -> None:
+        """``n_epochs`` passes of minibatch gradient steps on the clipped surrogate, value and entropy losses."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        progress = self._current_progress_remaining
+        clip_range = self.clip_range(progress)  # type: ignore[operator]
+        clip_range_vf = None if self.clip_range_vf is None else self.clip_range_vf(progress)  # type: ignore[operator]
+
+        data = self.rollout_tensors()
+        advantages = data.advantages
+        if self.normalize_advantage:
+            # over the whole rollout, once (the specification's choice; SB3 normalizes per minibatch)
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        n_samples = len(data)
+        batches_per_epoch = -(-n_samples // self.batch_size)
+        parameters = [p for p in self.policy.parameters() if p.requires_grad]
+
+        policy_losses, value_losses, entropy_losses, clip_fractions, approx_kls = [], [], [], [], []
+        gradient_steps = 0
+        stopped = False
+        for _ in range(self.n_epochs):
+            permutation = th.randperm(n_samples, device=self.device)
+            for start in range(0, n_samples, self.batch_size):
+                index = permutation[start : start + self.batch_size]
+                batch = data.rows(index)
+                batch_advantages = advantages[index]
+                values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, batch.actions)
+                values = values.flatten()
+                log_ratio = log_prob - batch.old_log_prob
+                ratio = th.exp(log_ratio)
+                with th.no_grad():
+                    approx_kl = ((ratio - 1) - log_ratio).mean().item()
+                approx_kls.append(approx_kl)
+                if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
+                    stopped = True
+                    if self.verbose >= 1:
+                        print(f"Early stopping after {gradient_steps} gradient steps: approx KL {approx_kl:.4f}")
+                    break
+
+                # clipped surrogate: -E[min(r A, clip(r, 1 - eps, 1 + eps) A)]
+                policy_loss = -th.min(
+                    ratio * batch_advantages, th.clamp(ratio, 1 - clip_range, 1 + clip_range) * batch_advantages
+                ).mean()
+                if clip_range_vf is not None:
+                    values = batch.old_values + th.clamp(values - batch.old_values, -clip_range_vf, clip_range_vf)
+                value_loss = F.mse_loss(values, batch.returns)
+                # entropy bonus (SB3 estimates it by -log_prob where no closed form exists)
+                entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+
+                self.policy.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                if self.max_grad_norm is not None:
+                    th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm)
+                self.policy.optimizer.step()
+                gradient_steps += 1
+                if self.desired_kl is not None:
+                    self._adapt_learning_rate(approx_kl)
+
+                policy_losses.append(policy_loss.item())
+                value_losses.append(value_loss.item())
+                entropy_losses.append(entropy_loss.item())
+                clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+            if stopped:
+                break
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/entropy_loss", _mean(entropy_losses))
+        self.logger.record("train/policy_gradient_loss", _mean(policy_losses))
+        self.logger.record("train/value_loss", _mean(value_losses))
+        self.logger.record("train/approx_kl", _mean(approx_kls))
+        self.logger.record("train/clip_fraction", _mean(clip_fractions))
+        self.logger.record("train/n_epochs", gradient_steps / batches_per_epoch)
+        self.logger.record(
+            "train/explained_variance",
+            explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten()),
+        )
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
+        if clip_range_vf is not None:
+            self.logger.record("train/clip_range_vf", clip_range_vf)
+
+    def _adapt_learning_rate(self, approx_kl: float) -> None:
+        assert self.desired_kl is not None  # checked by the caller
+        lr = self.policy.optimizer.param_groups[0]["lr"]
+        if approx_kl > 2.0 * self.desired_kl:
+            lr = max(ADAPTIVE_LR_MIN, lr / ADAPTIVE_LR_FACTOR)
+        elif approx_kl < 0.5 * self.desired_kl:
+            lr = min(ADAPTIVE_LR_MAX, lr * ADAPTIVE_LR_FACTOR)
+        self.adaptive_learning_rate = lr
+        self._set_learning_rates(lr)
+
+    def learn(
+        self: SelfPPO,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1,
+        tb_log_name: str = "PPO",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfPPO:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+
+def _mean(values: list[float]) -> float:
+    return float(np.mean(values)) if values else float("nan")

@@ -1,0 +1,311 @@
+"""Trust Region Policy Optimization."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import explained_variance
+from torch.nn import functional as F
+from torch.nn.utils import parameters_to_vector, vector_to_parameters
+
+from sb3_trust.common.fisher import FVP_METHODS, detached_distribution, make_fisher_vector_product, mean_kl
+from sb3_trust.common.math import conjugate_gradient, flatten
+from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
+from sb3_trust.common.validation import check_choice, check_number
+from sb3_trust.trpo.policies import MlpPolicy, MultiInputPolicy
+
+SelfTRPO = TypeVar("SelfTRPO", bound="TRPO")
+
+
+class TRPO(TrustOnPolicyAlgorithm):
+    """
+    Trust Region Policy Optimization (TRPO)
+
+    Paper: https://arxiv.org/abs/1502.05477 (Schulman et al., 2015); practical algorithm as in John Schulman's
+    thesis, http://joschu.net/docs/thesis.pdf (sub-sampled Fisher-vector products, p. 40-42).
+    Code: compatible with sb3-contrib's TRPO (same arguments and defaults, and it loads its zips).
+
+    Each update takes the natural-gradient step of the surrogate objective: the Fisher-vector product of the
+    mean KL (damped by ``cg_damping``) is inverted by conjugate gradient, the step is scaled to the largest
+    one the quadratic model allows under ``target_kl``, then shrunk by a backtracking line search until the
+    measured KL is within ``target_kl`` and the surrogate improved; if no step qualifies the actor is left
+    exactly as it was. The critic is trained separately, by minibatch regression on the GAE returns.
+
+    :param policy: The policy model to use (``"MlpPolicy"``, ``"MultiInputPolicy"`` or an ``ActorCriticPolicy``
+        class)
+    :param env: The environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: The critic's learning rate, constant or a schedule of the progress remaining (1 to 0)
+    :param n_steps: The number of steps to run for each environment per update
+    :param batch_size: Minibatch size for the critic's regression
+    :param gamma: Discount factor
+    :param cg_max_steps: Maximum number of conjugate-gradient iterations
+    :param cg_damping: Damping added to the Fisher matrix (``F + cg_damping * I``)
+    :param line_search_shrinking_factor: Step-size reduction factor of the line search, in (0, 1)
+    :param line_search_max_iter: Maximum number of line-search steps
+    :param n_critic_updates: Number of passes (epochs) over the rollout for the critic per update
+    :param gae_lambda: Factor for the bias-variance trade-off of the Generalized Advantage Estimator
+    :param use_sde: Whether to use generalized State Dependent Exploration (gSDE)
+    :param sde_sample_freq: Sample a new gSDE noise matrix every n steps (-1: only at the rollout's start)
+    :param rollout_buffer_class: Rollout buffer class to use. If ``None``, it will be automatically selected.
+    :param rollout_buffer_kwargs: Keyword arguments to pass to the rollout buffer on creation
+    :param normalize_advantage: Whether to normalize the advantages over the rollout
+    :param target_kl: Bound on the mean KL divergence between the policy before and after an update
+    :param sub_sampling_factor: Use every n-th sample of the rollout for the Fisher-vector products (the
+        gradient and the line search use the whole rollout)
+    :param ent_coef: Entropy bonus added to the surrogate objective (0: off, as in the paper)
+    :param fisher_vector_product: ``"analytic"`` (closed-form Fisher metric of the distribution and
+        forward-mode Jacobian products, no double backpropagation) or ``"double_backprop"`` (through the KL)
+    :param stats_window_size: Window size for the rollout logging (episodes averaged)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation
+    :param verbose: the verbosity level: 0 no output, 1 info, 2 debug
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: ActorCriticPolicy
+
+    def __init__(
+        self,
+        policy: str | type[ActorCriticPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        n_steps: int = 2048,
+        batch_size: int = 128,
+        gamma: float = 0.99,
+        cg_max_steps: int = 15,
+        cg_damping: float = 0.1,
+        line_search_shrinking_factor: float = 0.8,
+        line_search_max_iter: int = 10,
+        n_critic_updates: int = 10,
+        gae_lambda: float = 0.95,
+        use_sde: bool = False,
+        sde_sample_freq: int = -1,
+        rollout_buffer_class: type[RolloutBuffer] | None = None,
+        rollout_buffer_kwargs: dict[str, Any] | None = None,
+        normalize_advantage: bool = True,
+        target_kl: float = 0.01,
+        sub_sampling_factor: int = 1,
+        ent_coef: float = 0.0,
+        fisher_vector_product: str = "analytic",
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        check_number("target_kl", target_kl, low=0.0, low_open=True)
+        check_number("cg_max_steps", cg_max_steps, low=1, integer=True)
+        check_number("cg_damping", cg_damping, low=0.0)
+        check_number(
+            "line_search_shrinking_factor", line_search_shrinking_factor, low=0, high=1, low_open=True, high_open=True
+        )
+        check_number("line_search_max_iter", line_search_max_iter, low=1, integer=True)
+        check_number("n_critic_updates", n_critic_updates, low=0, integer=True)
+        check_number("sub_sampling_factor", sub_sampling_factor, low=1, integer=True)
+        check_number("ent_coef", ent_coef, low=0.0)
+        check_choice("fisher_vector_product", fisher_vector_product, FVP_METHODS)
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            n_steps=n_steps,
+            gamma=gamma,
+            gae_lambda=gae_lambda,
+            ent_coef=ent_coef,
+            vf_coef=0.0,  # the critic is trained by its own regression, not through a joint loss
+            max_grad_norm=0.0,  # no gradient clipping: the trust region bounds the actor's step
+            use_sde=use_sde,
+            sde_sample_freq=sde_sample_freq,
+            rollout_buffer_class=rollout_buffer_class,
+            rollout_buffer_kwargs=rollout_buffer_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            _init_setup_model=False,
+            supported_action_spaces=(spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary),
+        )
+        self.batch_size = batch_size
+        self.cg_max_steps = cg_max_steps
+        self.cg_damping = cg_damping
+        self.line_search_shrinking_factor = line_search_shrinking_factor
+        self.line_search_max_iter = line_search_max_iter
+        self.n_critic_updates = n_critic_updates
+        self.normalize_advantage = normalize_advantage
+        self.target_kl = target_kl
+        self.sub_sampling_factor = sub_sampling_factor
+        self.fisher_vector_product = fisher_vector_product
+        self._validate_common(batch_size)
+        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
+            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.actor_params, self.critic_params = split_actor_critic_parameters(self.policy)
+        if not self.critic_params:
+            raise ValueError("TRPO needs a policy whose value function has parameters of its own")
+        # The critic's optimizer: the policy's optimizer class, over the critic's parameters only
+        self.policy.optimizer = self.policy.optimizer_class(  # type: ignore[call-arg]
+            self.critic_params, lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
+        )
+
+    def train(self) -> None:
+        """One TRPO update of the actor, then ``n_critic_updates`` epochs of critic regression."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        data = self.rollout_tensors()
+        stats = self._update_actor(data)
+        value_losses = self._update_critic(data)
+        self._n_updates += 1
+
+        buffer = self.rollout_buffer
+        self.logger.record("train/kl_divergence", stats["kl"])
+        self.logger.record("train/surrogate_improvement", stats["improvement"])
+        self.logger.record("train/policy_objective", stats["objective"])
+        self.logger.record("train/line_search_success", stats["success"])
+        self.logger.record("train/line_search_steps", stats["steps"])
+        self.logger.record("train/cg_residual", stats["cg_residual"])
+        self.logger.record("train/value_loss", float(np.mean(value_losses)) if value_losses else float("nan"))
+        self.logger.record(
+            "train/explained_variance", explained_variance(buffer.values.flatten(), buffer.returns.flatten())
+        )
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _surrogate(self, data: RolloutTensors, advantages: th.Tensor) -> th.Tensor:
+        """Importance-weighted advantage (plus the entropy bonus when ``ent_coef > 0``)."""
+        distribution = self.policy.get_distribution(data.observations)
+        ratio = th.exp(distribution.log_prob(data.actions) - data.old_log_prob)
+        objective = (ratio * advantages).mean()
+        if self.ent_coef > 0:
+            objective = objective + self.ent_coef * distribution.entropy().mean()  # type: ignore[union-attr]
+        return objective
+
+    def _update_actor(self, data: RolloutTensors) -> dict[str, float]:
+        advantages = data.advantages
+        if self.normalize_advantage:
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        actor_params = self.actor_params
+        old_distribution = detached_distribution(self.policy, data.observations)
+
+        objective = self._surrogate(data, advantages)
+        policy_gradient = flatten(th.autograd.grad(objective, actor_params))
+
+        fvp_data = data if self.sub_sampling_factor == 1 else data.rows(slice(None, None, self.sub_sampling_factor))
+        fvp, _ = make_fisher_vector_product(
+            self.policy, actor_params, fvp_data.observations, self.cg_damping, self.fisher_vector_product
+        )
+        step_direction, cg_residual = conjugate_gradient(fvp, policy_gradient, self.cg_max_steps)
+        # largest step along step_direction with 0.5 * s^T F s <= target_kl (quadratic model of the KL)
+        s_f_s = float(step_direction @ fvp(step_direction))
+        max_step = float(np.sqrt(2.0 * self.target_kl / max(s_f_s, 1e-12)))
+
+        original = parameters_to_vector(actor_params).detach().clone()
+        stats = {"kl": 0.0, "improvement": 0.0, "objective": objective.item(), "success": 0.0}
+        stats["cg_residual"] = cg_residual
+        stats["steps"] = float(self.line_search_max_iter)
+        with th.no_grad():
+            coefficient = 1.0
+            for step in range(1, self.line_search_max_iter + 1):
+                vector_to_parameters(original + coefficient * max_step * step_direction, actor_params)
+                new_objective = self._surrogate(data, advantages)
+                kl = mean_kl(old_distribution, self.policy.get_distribution(data.observations))
+                if kl <= self.target_kl and new_objective > objective:
+                    stats.update(
+                        kl=kl.item(),
+                        improvement=(new_objective - objective).item(),
+                        objective=new_objective.item(),
+                        success=1.0,
+                        steps=float(step),
+                    )
+                    break
+                coefficient *= self.line_search_shrinking_factor
+            else:
+                # no acceptable step: restore the actor exactly
+                vector_to_parameters(original, actor_params)
+        return stats
+
+    def _update_critic(self, data: RolloutTensors) -> list[float]:
+        value_losses = []
+        n_samples = len(data)
+        for _ in range(self.n_critic_updates):
+            permutation = th.randperm(n_samples, device=self.device)
+            for start in range(0, n_samples, self.batch_size):
+                batch = data.rows(permutation[start : start + self.batch_size])
+                values = self.policy.predict_values(batch.observations).flatten()
+                value_loss = F.mse_loss(values, batch.returns)
+                self.policy.optimizer.zero_grad(set_to_none=True)
+                # gradients reach only the critic's parameters: a parameter shared with the actor is
+                # moved by the trust-region step alone
+                value_loss.backward(inputs=self.critic_params)
+                self.policy.optimizer.step()
+                value_losses.append(value_loss.item())
+        return value_losses
+
+    def set_parameters(
+        self, load_path_or_dict: str | dict[str, Any], exact_match: bool = True, device: th.device | str = "auto"
+    ) -> None:
+        if isinstance(load_path_or_dict, dict):
+            params = load_path_or_dict
+        else:
+            _, params, _ = load_from_zip_file(load_path_or_dict, device=device)
+        optimizer_state = params.get("policy.optimizer")
+        if isinstance(optimizer_state, dict):
+            params = {**params, "policy.optimizer": self._critic_optimizer_state(optimizer_state)}
+        super().set_parameters(params, exact_match=exact_match, device=device)
+
+    def _critic_optimizer_state(self, state: dict[str, Any]) -> dict[str, Any]:
+        """Adapt an optimizer state over all of the policy's parameters (as sb3-contrib's TRPO saves it) to
+        sb3-trust's critic optimizer, keeping the critic's moments; any other state is returned unchanged."""
+        groups = state.get("param_groups", [])
+        all_params = list(self.policy.parameters())
+        if (
+            len(groups) != 1
+            or len(groups[0]["params"]) != len(all_params)
+            or len(all_params) == len(self.critic_params)
+        ):
+            return state
+        position = {id(p): i for i, p in enumerate(all_params)}
+        old_ids = [groups[0]["params"][position[id(p)]] for p in self.critic_params]
+        return {
+            "state": {new: state["state"][old] for new, old in enumerate(old_ids) if old in state["state"]},
+            "param_groups": [{**groups[0], "params": list(range(len(old_ids)))}],
+        }
+
+    def learn(
+        self: SelfTRPO,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1,
+        tb_log_name: str = "TRPO",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfTRPO:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
