@@ -84,7 +84,10 @@ def make_fisher_vector_product(
     primals = tuple(p.detach() for p in actor_params)
 
     def outputs_of(*values: th.Tensor) -> tuple[th.Tensor, ...]:
-        return functional_call(module, dict(zip(param_names, values, strict=True)), (obs,))
+        # tie_weights=False: the aliases of a shared features extractor are one module object, so replacing
+        # the parameter under one name replaces it under all (with tie_weights=True, torch 2.13 fails to
+        # restore the original parameters of such a module after the call)
+        return functional_call(module, dict(zip(param_names, values, strict=True)), (obs,), tie_weights=False)
 
     def fvp(vector: th.Tensor) -> th.Tensor:
         tangents = tuple(unflatten_like(vector, actor_params))

@@ -48,3 +48,10 @@ def unflatten_like(vector: th.Tensor, like: Sequence[th.Tensor]) -> list[th.Tens
         out.append(vector[start : start + t.numel()].view_as(t))
         start += t.numel()
     return out
+
+
+@th.no_grad()
+def assign_flat(params: Sequence[th.Tensor], vector: th.Tensor) -> None:
+    """Copy a flat vector into parameters in place (their storage and identity are kept)."""
+    for param, value in zip(params, unflatten_like(vector, params), strict=True):
+        param.copy_(value)

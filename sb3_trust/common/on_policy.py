@@ -87,6 +87,8 @@ def split_actor_critic_parameters(policy: ActorCriticPolicy) -> tuple[list[nn.Pa
     sample = _stack_obs([policy.observation_space.sample() for _ in range(2)])
     obs, _ = policy.obs_to_tensor(sample)
     params = [p for p in policy.parameters() if p.requires_grad]
+    if isinstance(obs, th.Tensor) and obs.is_floating_point():
+        obs = obs.to(params[0].dtype)  # a policy converted with .double() gets double observations
     with th.enable_grad():
         distribution = policy.get_distribution(obs)
         found = fisher_outputs(distribution)
@@ -257,7 +259,9 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         tensor = th.as_tensor(actions, device=self.device)
         if isinstance(self.action_space, spaces.Discrete):
             return tensor.long().flatten()
-        return tensor
+        if isinstance(self.action_space, spaces.MultiDiscrete):
+            return tensor.long()
+        return tensor.float()  # Box, and MultiBinary (Bernoulli log-probabilities need float values)
 
     def rollout_tensors(self) -> RolloutTensors:
         """The current rollout buffer, flattened, as tensors on the algorithm's device."""

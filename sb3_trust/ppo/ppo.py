@@ -233,13 +233,8 @@ class PPO(TrustOnPolicyAlgorithm):
                         print(f"Early stopping after {gradient_steps} gradient steps: approx KL {approx_kl:.4f}")
                     break
 
-                # clipped surrogate: -E[min(r A, clip(r, 1 - eps, 1 + eps) A)]
-                policy_loss = -th.min(
-                    ratio * batch_advantages, th.clamp(ratio, 1 - clip_range, 1 + clip_range) * batch_advantages
-                ).mean()
-                if clip_range_vf is not None:
-                    values = batch.old_values + th.clamp(values - batch.old_values, -clip_range_vf, clip_range_vf)
-                value_loss = F.mse_loss(values, batch.returns)
+                policy_loss, clip_fraction = clipped_surrogate_loss(ratio, batch_advantages, clip_range)
+                value_loss = value_function_loss(values, batch.old_values, batch.returns, clip_range_vf)
                 # entropy bonus (SB3 estimates it by -log_prob where no closed form exists)
                 entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
@@ -256,7 +251,7 @@ class PPO(TrustOnPolicyAlgorithm):
                 policy_losses.append(policy_loss.item())
                 value_losses.append(value_loss.item())
                 entropy_losses.append(entropy_loss.item())
-                clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+                clip_fractions.append(clip_fraction)
             if stopped:
                 break
 
@@ -305,6 +300,25 @@ class PPO(TrustOnPolicyAlgorithm):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+
+def clipped_surrogate_loss(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> tuple[th.Tensor, float]:
+    """PPO's clipped surrogate loss ``-mean(min(r A, clip(r, 1 - eps, 1 + eps) A))`` and the fraction of
+    samples whose ratio lies outside ``[1 - eps, 1 + eps]``."""
+    clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+    loss = -th.min(ratio * advantages, clipped * advantages).mean()
+    clip_fraction = (th.abs(ratio - 1) > clip_range).float().mean().item()
+    return loss, clip_fraction
+
+
+def value_function_loss(
+    values: th.Tensor, old_values: th.Tensor, returns: th.Tensor, clip_range_vf: float | None
+) -> th.Tensor:
+    """``MSE(V, returns)``; with ``clip_range_vf``, ``V`` is first clipped to ``old_values +- clip_range_vf``
+    (SB3's form of value clipping)."""
+    if clip_range_vf is not None:
+        values = old_values + th.clamp(values - old_values, -clip_range_vf, clip_range_vf)
+    return F.mse_loss(values, returns)
 
 
 def _mean(values: list[float]) -> float:

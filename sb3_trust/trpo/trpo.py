@@ -13,10 +13,9 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
-from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from sb3_trust.common.fisher import FVP_METHODS, detached_distribution, make_fisher_vector_product, mean_kl
-from sb3_trust.common.math import conjugate_gradient, flatten
+from sb3_trust.common.math import assign_flat, conjugate_gradient, flatten
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
 from sb3_trust.common.validation import check_choice, check_number
 from sb3_trust.trpo.policies import MlpPolicy, MultiInputPolicy
@@ -220,14 +219,14 @@ class TRPO(TrustOnPolicyAlgorithm):
         s_f_s = float(step_direction @ fvp(step_direction))
         max_step = float(np.sqrt(2.0 * self.target_kl / max(s_f_s, 1e-12)))
 
-        original = parameters_to_vector(actor_params).detach().clone()
+        original = flatten(actor_params).detach().clone()
         stats = {"kl": 0.0, "improvement": 0.0, "objective": objective.item(), "success": 0.0}
         stats["cg_residual"] = cg_residual
         stats["steps"] = float(self.line_search_max_iter)
         with th.no_grad():
             coefficient = 1.0
             for step in range(1, self.line_search_max_iter + 1):
-                vector_to_parameters(original + coefficient * max_step * step_direction, actor_params)
+                assign_flat(actor_params, original + coefficient * max_step * step_direction)
                 new_objective = self._surrogate(data, advantages)
                 kl = mean_kl(old_distribution, self.policy.get_distribution(data.observations))
                 if kl <= self.target_kl and new_objective > objective:
@@ -242,7 +241,7 @@ class TRPO(TrustOnPolicyAlgorithm):
                 coefficient *= self.line_search_shrinking_factor
             else:
                 # no acceptable step: restore the actor exactly
-                vector_to_parameters(original, actor_params)
+                assign_flat(actor_params, original)
         return stats
 
     def _update_critic(self, data: RolloutTensors) -> list[float]:
