@@ -186,9 +186,9 @@ def test_sub_sampling_and_entropy_bonus():
     data = model.rollout_tensors()
     adv = data.advantages
     with th.no_grad():
-        with_bonus = model._surrogate(data, adv).item()
+        with_bonus = model._surrogate(data, adv)[0].item()
         model.ent_coef = 0.0
-        without = model._surrogate(data, adv).item()
+        without = model._surrogate(data, adv)[0].item()
         entropy = model.policy.get_distribution(data.observations).entropy().mean().item()
     assert with_bonus == pytest.approx(without + 0.01 * entropy, rel=1e-6)
 

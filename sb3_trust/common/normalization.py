@@ -52,8 +52,8 @@ class RunningMeanStd(nn.Module):
         batch_count = batch.shape[0]
         if batch_count == 0:
             return
-        batch_mean = th.from_numpy(batch.mean(axis=0))
-        batch_var = th.from_numpy(batch.var(axis=0))
+        batch_mean = th.as_tensor(batch.mean(axis=0), dtype=th.float64)  # 0-d for scalar statistics
+        batch_var = th.as_tensor(batch.var(axis=0), dtype=th.float64)
         total = self.count + batch_count
         delta = batch_mean - self.mean
         m2 = self.var * self.count + batch_var * batch_count + delta.square() * self.count * batch_count / total
@@ -132,13 +132,20 @@ class RewardScaler(nn.Module):
         self.return_stats = RunningMeanStd(())
         self._returns: np.ndarray | None = None
 
-    def scale(self, rewards: np.ndarray, dones: np.ndarray, gamma: float, update: bool = True) -> np.ndarray:
-        """Scale one step of rewards from ``n_envs`` environments, updating the return statistics first."""
-        if update:
-            if self._returns is None or self._returns.shape != rewards.shape:
-                self._returns = np.zeros_like(rewards, dtype=np.float64)
-            self._returns = self._returns * gamma + rewards
-            self.return_stats.update(self._returns)
-            self._returns[dones.astype(bool)] = 0.0
+    def scale_rollout(self, rewards: np.ndarray, episode_ends: np.ndarray, gamma: float) -> np.ndarray:
+        """Scale a rollout's rewards ``(n_steps, n_envs)``: the discounted return of each environment is
+        carried through the rollout (and across rollouts), merged into the statistics, and every reward is
+        divided by the resulting standard deviation. ``episode_ends[t]`` is 1 where step ``t`` ended an
+        episode (its return restarts from 0)."""
+        if self._returns is None or self._returns.shape != rewards.shape[1:]:
+            self._returns = np.zeros(rewards.shape[1:], dtype=np.float64)
+        returns = np.empty(rewards.shape, dtype=np.float64)
+        running = self._returns
+        for t in range(len(rewards)):
+            running = running * gamma + rewards[t]
+            returns[t] = running
+            running = running * (1.0 - episode_ends[t])
+        self._returns = running
+        self.return_stats.update(returns.reshape(-1))
         std = float(self.return_stats.std)
         return np.clip(rewards / std, -self.clip, self.clip).astype(np.float32)

@@ -253,7 +253,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         assert scaler is not None  # checked by the caller
         # step t ends an episode when step t + 1 starts one
         ends = np.concatenate([episode_starts[1:], last_dones[None].astype(np.float32)])
-        return np.stack([scaler.scale(r, d, self.gamma) for r, d in zip(rewards, ends, strict=True)])
+        return scaler.scale_rollout(rewards, ends, self.gamma)
 
     def _actions_tensor(self, actions: np.ndarray) -> th.Tensor:
         tensor = th.as_tensor(actions, device=self.device)

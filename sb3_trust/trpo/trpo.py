@@ -8,6 +8,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.distributions import Distribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
@@ -191,14 +192,15 @@ class TRPO(TrustOnPolicyAlgorithm):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
 
-    def _surrogate(self, data: RolloutTensors, advantages: th.Tensor) -> th.Tensor:
-        """Importance-weighted advantage (plus the entropy bonus when ``ent_coef > 0``)."""
+    def _surrogate(self, data: RolloutTensors, advantages: th.Tensor) -> tuple[th.Tensor, Distribution]:
+        """Importance-weighted advantage (plus the entropy bonus when ``ent_coef > 0``), and the distribution
+        it was computed from."""
         distribution = self.policy.get_distribution(data.observations)
         ratio = th.exp(distribution.log_prob(data.actions) - data.old_log_prob)
         objective = (ratio * advantages).mean()
         if self.ent_coef > 0:
             objective = objective + self.ent_coef * distribution.entropy().mean()  # type: ignore[union-attr]
-        return objective
+        return objective, distribution
 
     def _update_actor(self, data: RolloutTensors) -> dict[str, float]:
         advantages = data.advantages
@@ -207,7 +209,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         actor_params = self.actor_params
         old_distribution = detached_distribution(self.policy, data.observations)
 
-        objective = self._surrogate(data, advantages)
+        objective, _ = self._surrogate(data, advantages)
         policy_gradient = flatten(th.autograd.grad(objective, actor_params))
 
         fvp_data = data if self.sub_sampling_factor == 1 else data.rows(slice(None, None, self.sub_sampling_factor))
@@ -227,8 +229,8 @@ class TRPO(TrustOnPolicyAlgorithm):
             coefficient = 1.0
             for step in range(1, self.line_search_max_iter + 1):
                 assign_flat(actor_params, original + coefficient * max_step * step_direction)
-                new_objective = self._surrogate(data, advantages)
-                kl = mean_kl(old_distribution, self.policy.get_distribution(data.observations))
+                new_objective, distribution = self._surrogate(data, advantages)
+                kl = mean_kl(old_distribution, distribution)
                 if kl <= self.target_kl and new_objective > objective:
                     stats.update(
                         kl=kl.item(),
@@ -247,12 +249,14 @@ class TRPO(TrustOnPolicyAlgorithm):
     def _update_critic(self, data: RolloutTensors) -> list[float]:
         value_losses = []
         n_samples = len(data)
+        obs = data.observations
         for _ in range(self.n_critic_updates):
             permutation = th.randperm(n_samples, device=self.device)
             for start in range(0, n_samples, self.batch_size):
-                batch = data.rows(permutation[start : start + self.batch_size])
-                values = self.policy.predict_values(batch.observations).flatten()
-                value_loss = F.mse_loss(values, batch.returns)
+                index = permutation[start : start + self.batch_size]
+                batch_obs = {k: v[index] for k, v in obs.items()} if isinstance(obs, dict) else obs[index]
+                values = self.policy.predict_values(batch_obs).flatten()
+                value_loss = F.mse_loss(values, data.returns[index])
                 self.policy.optimizer.zero_grad(set_to_none=True)
                 # gradients reach only the critic's parameters: a parameter shared with the actor is
                 # moved by the trust-region step alone

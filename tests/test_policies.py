@@ -1,0 +1,109 @@
+"""Policies: closed-form distributions equal SB3's, in-model normalization, save/load with statistics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+from sb3_trust import A2C, PPO, TRPO
+from sb3_trust.common.normalization import RunningMeanStd
+from sb3_trust.common.policies import TrustActorCriticPolicy
+
+BOX = spaces.Box(-2.0, 2.0, (4,), np.float32)
+
+
+@pytest.mark.parametrize("action_space", [spaces.Box(-1.0, 1.0, (3,), np.float32), spaces.Discrete(5)])
+def test_closed_form_log_prob_and_entropy_equal_sb3_distributions(action_space):
+    ours = TrustActorCriticPolicy(BOX, action_space, lambda _: 1e-3, log_std_init=-0.7)
+    reference = ActorCriticPolicy(BOX, action_space, lambda _: 1e-3, net_arch=dict(pi=[256, 256], vf=[256, 256]))
+    reference.load_state_dict(ours.state_dict())
+    obs = th.as_tensor(np.stack([BOX.sample() for _ in range(32)]))
+    actions = th.as_tensor(np.stack([action_space.sample() for _ in range(32)])).float()
+    with th.no_grad():
+        values, log_prob, entropy = ours.evaluate_actions(obs, actions)
+        ref_values, ref_log_prob, ref_entropy = reference.evaluate_actions(obs, actions)
+        _, _, forward_log_prob = ours(obs)
+        sampled, _, _ = ours(obs)
+    th.testing.assert_close(values, ref_values, rtol=1e-6, atol=1e-6)
+    th.testing.assert_close(log_prob, ref_log_prob, rtol=1e-6, atol=1e-6)
+    th.testing.assert_close(entropy, ref_entropy, rtol=1e-6, atol=1e-6)
+    assert forward_log_prob.shape == ref_log_prob.shape
+    assert sampled.shape == (32, *action_space.shape)
+
+
+def test_running_mean_std_merges_batches_exactly():
+    data = np.random.default_rng(0).normal(3.0, 2.0, size=(1000, 2))
+    rms = RunningMeanStd((2,))
+    for chunk in np.array_split(data, 7):
+        rms.update(chunk)
+    # the initial pseudo-count of 1e-4 (mean 0, var 1) shifts the result by ~1e-7
+    np.testing.assert_allclose(rms.mean.numpy(), data.mean(axis=0), rtol=1e-6)
+    np.testing.assert_allclose(rms.var.numpy(), data.var(axis=0), rtol=1e-6)
+    x = th.tensor([[3.0, 3.0]])
+    expected = (x.numpy() - data.mean(axis=0)) / np.sqrt(data.var(axis=0) + 1e-8)
+    np.testing.assert_allclose(rms.normalize(x).numpy(), expected, rtol=1e-5)
+
+
+@pytest.mark.parametrize("algo", [PPO, A2C, TRPO])
+def test_normalization_statistics_come_from_collected_observations_only(algo):
+    kwargs = dict(n_steps=64) if algo is A2C else dict(n_steps=64, batch_size=32)
+    model = algo("MlpPolicy", "Pendulum-v1", seed=0, policy_kwargs=dict(normalize_observations=True), **kwargs)
+    model.learn(64)
+    rms = model.policy.obs_normalizer.stats["obs"]
+    collected = model.rollout_buffer.observations.reshape(-1, 3)
+    np.testing.assert_allclose(rms.mean.numpy(), collected.mean(axis=0), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(rms.var.numpy(), collected.var(axis=0), rtol=1e-4)
+    state = {k: v.clone() for k, v in model.policy.state_dict().items() if "normalizer" in k}
+    model.predict(np.stack([model.observation_space.sample() * 10 for _ in range(8)]))
+    model.train()  # gradient steps on the same rollout
+    for key, value in model.policy.state_dict().items():
+        if "normalizer" in key:
+            assert th.equal(value, state[key]), key
+
+
+@pytest.mark.parametrize("algo", [PPO, A2C, TRPO])
+def test_save_load_keeps_normalization_and_predicts_identically_on_raw_obs(algo, tmp_path):
+    kwargs = dict(n_steps=64) if algo is A2C else dict(n_steps=64, batch_size=32)
+    policy_kwargs = dict(normalize_observations=True, normalize_rewards=True)
+    model = algo("MlpPolicy", "Pendulum-v1", seed=0, policy_kwargs=policy_kwargs, **kwargs)
+    model.learn(128)
+    raw_obs = np.stack([model.observation_space.sample() * 5 for _ in range(16)])
+    expected, _ = model.predict(raw_obs, deterministic=True)
+    model.save(tmp_path / "model.zip")
+    loaded = algo.load(tmp_path / "model.zip")
+    actions, _ = loaded.predict(raw_obs, deterministic=True)
+    np.testing.assert_array_equal(actions, expected)
+    assert loaded.policy.obs_normalizer.stats["obs"].count.item() == pytest.approx(128 + 1e-4)
+    assert loaded.policy.reward_scaler.return_stats.count.item() == pytest.approx(128 + 1e-4)
+    assert th.equal(
+        loaded.policy.reward_scaler.return_stats.var, model.policy.reward_scaler.return_stats.var
+    )  # reward-scaling statistics saved as well
+
+
+@pytest.mark.parametrize("algo", [PPO, A2C, TRPO])
+def test_dict_observations_normalize_each_array_entry_and_round_trip(algo, tmp_path):
+    kwargs = dict(n_steps=32) if algo is A2C else dict(n_steps=32, batch_size=32)
+    model = algo(
+        "MultiInputPolicy",
+        make_vec_env("FetchReachDense-v4"),
+        seed=0,
+        policy_kwargs=dict(normalize_observations=True, net_arch=dict(pi=[32], vf=[32])),
+        **kwargs,
+    )
+    model.learn(32)
+    stats = model.policy.obs_normalizer.stats
+    assert set(stats) == {"observation", "achieved_goal", "desired_goal"}
+    np.testing.assert_allclose(
+        stats["desired_goal"].mean.numpy(),
+        model.rollout_buffer.observations["desired_goal"].reshape(-1, 3).mean(axis=0),
+        rtol=1e-4,
+    )
+    obs = model.env.reset()
+    expected, _ = model.predict(obs, deterministic=True)
+    model.save(tmp_path / "dict.zip")
+    actions, _ = algo.load(tmp_path / "dict.zip").predict(obs, deterministic=True)
+    np.testing.assert_array_equal(actions, expected)
