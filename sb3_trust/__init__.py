@@ -1,9 +1,16 @@
 """sb3-trust: trust-region and proximal on-policy RL (TRPO, PPO, A2C) for Stable-Baselines3."""
 
-# gymnasium-robotics registers the Fetch environments on import; doing it here means
-# `import sb3_trust` is the only step a user needs before `gym.make("FetchReach-v4")`.
+import contextlib
+import io
+
 import gymnasium as gym
-import gymnasium_robotics
+
+# gymnasium-robotics registers the Fetch environments; importing it here means `import sb3_trust` is the only
+# step a user needs before `gym.make("FetchReach-v4")`. Its import prints a notice about the Adroit hand
+# environments' rewards to stderr on every import (farama_notifications); it does not concern the
+# environments used here, so it is kept off the output of every script and command line that imports us.
+with contextlib.redirect_stderr(io.StringIO()):
+    import gymnasium_robotics
 
 from sb3_trust.a2c import A2C
 from sb3_trust.ppo import PPO

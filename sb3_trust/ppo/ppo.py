@@ -242,7 +242,7 @@ class PPO(TrustOnPolicyAlgorithm):
                 self.policy.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 if self.max_grad_norm is not None:
-                    th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm)
+                    th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm, foreach=True)
                 self.policy.optimizer.step()
                 gradient_steps += 1
                 if self.desired_kl is not None:
