@@ -1,0 +1,188 @@
+"""The ``sb3-trust`` command line: parse, print, exit codes (the work is done in :mod:`sb3_trust.training`).
+
+Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anything else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict
+from typing import NoReturn
+
+from sb3_trust.config import BadInput
+from sb3_trust.presets import PRESETS
+from sb3_trust.training import ALGORITHMS, VEC_ENVS, evaluate_zip, resolve_run_config, train
+
+PROG = "sb3-trust"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its usage errors raised as :class:`BadInput` (one line, exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise BadInput(f"{message} (see '{self.prog} --help')")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description="Train and evaluate sb3-trust's TRPO, PPO and A2C.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+
+    train_parser = commands.add_parser(
+        "train",
+        help="train a model",
+        description=(
+            "Train a model. Hyperparameters, lowest precedence first: the algorithm's defaults, --preset, the "
+            "--config entry for the env (or its 'default'), -p overrides. Writes model.zip, config.yml (the "
+            "resolved hyperparameters; pass it to --config to reproduce the run), command.txt, progress.csv, "
+            "episodes.csv, learning_curve.png and evaluation.json into --output."
+        ),
+    )
+    train_parser.add_argument("--algo", required=True, choices=list(ALGORITHMS), help="the algorithm")
+    train_parser.add_argument("--env", required=True, metavar="ENV_ID", help="gymnasium environment id")
+    train_parser.add_argument("--preset", choices=list(PRESETS), help="a hyperparameter preset of the specification")
+    train_parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML file of hyperparameters")
+    train_parser.add_argument("--n-timesteps", type=_positive_int, metavar="N", help="total environment steps")
+    train_parser.add_argument("--seed", type=_seed, metavar="S", help="random seed (default: drawn and recorded)")
+    train_parser.add_argument("--n-envs", type=_positive_int, metavar="K", help="environments stepped together")
+    train_parser.add_argument(
+        "--vec-env", choices=list(VEC_ENVS), default="dummy", help="step the environments in one process or many"
+    )
+    train_parser.add_argument(
+        "--output", metavar="DIR", help="output folder (default: runs/<algo>_<env>_<seed or timestamp>)"
+    )
+    train_parser.add_argument(
+        "-p",
+        "--hyperparameter",
+        dest="overrides",
+        action="extend",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a hyperparameter (values in YAML: 64, 3e-4, lin_3e-4, true, 'dict(net_arch=[64, 64])')",
+    )
+    train_parser.add_argument("--n-eval-episodes", type=_positive_int, default=5, help="final evaluation episodes")
+    train_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
+    train_parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
+    train_parser.add_argument("--log-stdout", action="store_true", help="print SB3's log table after each update")
+    train_parser.set_defaults(handler=_train)
+
+    eval_parser = commands.add_parser(
+        "eval",
+        help="evaluate a saved model",
+        description="Evaluate a model zip of sb3-trust's, SB3's or sb3-contrib's TRPO, PPO or A2C.",
+    )
+    eval_parser.add_argument("model", metavar="MODEL_ZIP", help="a zip written by model.save()")
+    eval_parser.add_argument("--env", metavar="ENV_ID", help="environment id (default: from config.yml beside it)")
+    eval_parser.add_argument("--n-episodes", type=_positive_int, default=10, metavar="N", help="episodes")
+    eval_parser.add_argument("--seed", type=_seed, metavar="S", help="seed of the evaluation environment")
+    mode = eval_parser.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--deterministic", dest="deterministic", action="store_true", default=True, help="mean actions (default)"
+    )
+    mode.add_argument("--stochastic", dest="deterministic", action="store_false", help="sampled actions")
+    eval_parser.add_argument("--json", action="store_true", help="print one JSON object")
+    eval_parser.add_argument(
+        "--algo", choices=list(ALGORITHMS), help="the zip's algorithm, when it cannot be told from the zip"
+    )
+    eval_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
+    eval_parser.set_defaults(handler=_eval)
+    return parser
+
+
+def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    run = resolve_run_config(
+        algo=args.algo,
+        env_id=args.env,
+        preset=args.preset,
+        config_path=args.config,
+        overrides=args.overrides,
+        n_timesteps=args.n_timesteps,
+        n_envs=args.n_envs,
+        seed=args.seed,
+        vec_env=args.vec_env,
+    )
+    result = train(
+        run,
+        output=args.output,
+        command=shlex.join([PROG, *argv]),
+        device=args.device,
+        progress_bar=not args.no_progress_bar,
+        log_stdout=args.log_stdout,
+        n_eval_episodes=args.n_eval_episodes,
+    )
+    evaluation = result.evaluation
+    print(
+        f"trained {run.algo.upper()} on {run.env_id}: {result.n_timesteps} steps in {result.seconds:.1f} s "
+        f"({result.steps_per_second:.0f} steps/s), seed {result.run.seed}"
+    )
+    success = "" if evaluation.success_rate is None else f", success rate {evaluation.success_rate:.2f}"
+    print(
+        f"final evaluation ({evaluation.n_episodes} deterministic episodes): return "
+        f"{evaluation.mean_reward:.2f} +/- {evaluation.std_reward:.2f}{success}"
+    )
+    print(f"files in {result.output}/: {', '.join(result.files)}")
+    return 0
+
+
+def _eval(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    report = evaluate_zip(
+        args.model,
+        env_id=args.env,
+        algo=args.algo,
+        n_episodes=args.n_episodes,
+        seed=args.seed,
+        deterministic=args.deterministic,
+        device=args.device,
+    )
+    result = report.result
+    if args.json:
+        fields = {"model": str(report.model), "algo": report.algo, "env_id": report.env_id}
+        print(json.dumps({**asdict(result), **fields, "deterministic": report.deterministic}))
+        return 0
+    mode = "deterministic" if report.deterministic else "stochastic"
+    print(f"{report.algo.upper()} {report.model} on {report.env_id}, {result.n_episodes} {mode} episodes")
+    print(
+        f"return {result.mean_reward:.2f} +/- {result.std_reward:.2f} (mean +/- std), length {result.mean_length:.1f}"
+    )
+    if result.success_rate is not None:
+        print(f"success rate {result.success_rate:.2f}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sb3-trust`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = build_parser().parse_args(argv)
+        return args.handler(args, argv)
+    except BadInput as error:
+        print(f"{PROG}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
