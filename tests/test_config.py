@@ -1,0 +1,281 @@
+"""RL Zoo-format configs: parsing without eval, typed values, round trips, and the shipped zoo_configs/."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch as th
+import yaml
+from stable_baselines3.common.utils import LinearSchedule
+from torch import nn
+
+from sb3_trust import A2C, PPO, TRPO
+from sb3_trust.config import (
+    BadInput,
+    RunConfig,
+    format_python_literal,
+    load_zoo_file,
+    parse_entry,
+    parse_normalize,
+    parse_policy_kwargs,
+    select_entry,
+    to_zoo_entry,
+    zoo_yaml,
+)
+from sb3_trust.training import build_model, resolve_run_config
+
+ZOO_CONFIGS = Path(__file__).resolve().parents[1] / "zoo_configs"
+SHIPPED_ENVS = {
+    "default",
+    "Pendulum-v1",
+    "CartPole-v1",
+    "HalfCheetah-v5",
+    "Hopper-v5",
+    "Walker2d-v5",
+    "Ant-v5",
+    "Humanoid-v5",
+    "Swimmer-v5",
+    "FetchReach-v4",
+    "FetchReachDense-v4",
+    "FetchPush-v4",
+}
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "zoo.yml"
+    path.write_text(text)
+    return path
+
+
+def test_policy_kwargs_dict_string_is_parsed_without_eval():
+    kwargs = parse_policy_kwargs(
+        "dict(log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU,"
+        " net_arch=[dict(pi=[256, 256], vf=[256, 256])], optimizer_class=th.optim.RMSprop,"
+        " optimizer_kwargs=dict(eps=1e-5))"
+    )
+    assert kwargs == {
+        "log_std_init": -2,
+        "ortho_init": False,
+        "activation_fn": nn.ReLU,
+        "net_arch": [{"pi": [256, 256], "vf": [256, 256]}],
+        "optimizer_class": th.optim.RMSprop,
+        "optimizer_kwargs": {"eps": 1e-5},
+    }
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "dict(net_arch=__import__('os').system('true'))",  # a call other than dict(...)
+        "dict(activation_fn=os.system)",  # a name outside torch.nn / torch.optim
+        "dict(**other)",
+        "[x for x in range(3)]",
+        "dict(a=1",  # not an expression at all
+    ],
+)
+def test_policy_kwargs_rejects_anything_but_literals(text):
+    with pytest.raises(ValueError, match="policy_kwargs"):
+        parse_policy_kwargs(text)
+
+
+@pytest.mark.parametrize(
+    ("name", "expected"),
+    [("tanh", nn.Tanh), ("relu", nn.ReLU), ("nn.Tanh", nn.Tanh), ("nn.ReLU", nn.ReLU), ("torch.nn.ELU", nn.ELU)],
+)
+def test_activation_functions_by_name(name, expected):
+    assert parse_policy_kwargs({"activation_fn": name, "net_arch": [64]}) == {
+        "activation_fn": expected,
+        "net_arch": [64],
+    }
+
+
+def test_unknown_activation_names_the_valid_ones():
+    with pytest.raises(ValueError, match="unknown activation function 'swish'; choose one of tanh, relu"):
+        parse_policy_kwargs({"activation_fn": "swish"})
+
+
+def test_normalize_forms():
+    # RL Zoo's normalize: true is VecNormalize() with its defaults: observations and rewards
+    assert parse_normalize(True) == {"normalize_observations": True, "normalize_rewards": True}
+    assert parse_normalize(False) == {}
+    expected = {"normalize_observations": True, "normalize_rewards": False}
+    assert parse_normalize("dict(norm_obs=True, norm_reward=False)") == expected
+    assert parse_normalize("{'norm_obs': True, 'norm_reward': False}") == expected
+    assert parse_normalize({"norm_reward": False}) == expected
+    with pytest.raises(ValueError, match="unsupported key 'gamma'"):
+        parse_normalize({"gamma": 0.9})
+
+
+def test_entry_types_schedules_and_normalize():
+    entry = parse_entry(
+        {
+            "n_timesteps": 1e5,  # YAML's !!float 1e5
+            "n_envs": 4,
+            "policy": "MlpPolicy",
+            "normalize": True,
+            "learning_rate": "lin_3e-4",
+            "clip_range": "3e-1",  # PyYAML reads 3e-1 as a string
+            "n_steps": 256.0,
+            "target_kl": None,
+            "policy_kwargs": "dict(net_arch=dict(pi=[64], vf=[64]))",
+        },
+        algo_class=PPO,
+        source="test",
+    )
+    assert (entry.n_timesteps, entry.n_envs, entry.policy) == (100_000, 4, "MlpPolicy")
+    learning_rate = entry.hyperparameters["learning_rate"]
+    assert isinstance(learning_rate, LinearSchedule)
+    # lin_3e-4: the value times the progress remaining
+    assert learning_rate(1.0) == pytest.approx(3e-4)
+    assert learning_rate(0.5) == pytest.approx(1.5e-4)
+    assert learning_rate(0.0) == 0.0
+    assert entry.hyperparameters["clip_range"] == 0.3
+    assert entry.hyperparameters["n_steps"] == 256
+    assert isinstance(entry.hyperparameters["n_steps"], int)
+    assert entry.hyperparameters["target_kl"] is None
+    assert entry.policy_kwargs == {
+        "normalize_observations": True,
+        "normalize_rewards": True,
+        "net_arch": {"pi": [64], "vf": [64]},
+    }
+
+
+@pytest.mark.parametrize(
+    ("raw", "message"),
+    [
+        ({"n_steps": "many"}, "n_steps must be an integer, got 'many'"),
+        ({"n_steps": 64.5}, "n_steps must be an integer, got 64.5"),
+        ({"learning_rate": "fast"}, "learning_rate must be a number or a schedule lin_<value>, got 'fast'"),
+        ({"normalize_advantage": "yes"}, "normalize_advantage must be true or false, got 'yes'"),
+        ({"policy": "CnnPolicy"}, "policy must be one of MlpPolicy, MultiInputPolicy, got 'CnnPolicy'"),
+        ({"n_timesteps": 0}, "n_timesteps must be a positive integer, got 0"),
+    ],
+)
+def test_wrong_types_are_named(raw, message):
+    with pytest.raises(BadInput, match="^entry X: " + message.replace("(", r"\(").replace(")", r"\)")):
+        parse_entry(raw, algo_class=PPO, source="entry X")
+
+
+def test_unknown_key_names_the_constructor_arguments():
+    with pytest.raises(BadInput) as error:
+        parse_entry({"n_epochs": 3}, algo_class=TRPO, source="entry X")
+    message = str(error.value)
+    assert message.startswith("entry X: unknown hyperparameter 'n_epochs' for TRPO; valid: learning_rate, n_steps")
+    valid = message.split("valid: ")[1].split(" (and the zoo's ")[0].split(", ")
+    # TRPO's own arguments are listed, and what the command line sets (seed, device, env) is not
+    assert {"cg_max_steps", "n_critic_updates", "target_kl", "policy_kwargs"} <= set(valid)
+    assert not {"seed", "device", "env", "policy", "verbose", "_init_setup_model"} & set(valid)
+    assert message.endswith("(and the zoo's n_timesteps, n_envs, policy, normalize, env_wrapper)")
+
+
+def test_anchors_merges_and_default_entry(tmp_path):
+    path = write(
+        tmp_path,
+        "default: &base\n  n_timesteps: !!float 2e4\n  gamma: 0.98\nCartPole-v1:\n  <<: *base\n  n_steps: 32\n",
+    )
+    zoo = load_zoo_file(path)
+    assert select_entry(zoo, "CartPole-v1", source="f") == (
+        "CartPole-v1",
+        {"n_timesteps": 2e4, "gamma": 0.98, "n_steps": 32},
+    )
+    # an env without an entry takes `default` as it is (RL Zoo's rule: no merging of the two)
+    assert select_entry(zoo, "Acrobot-v1", source="f") == ("default", {"n_timesteps": 2e4, "gamma": 0.98})
+
+
+def test_malformed_yaml_names_its_line(tmp_path):
+    path = write(tmp_path, "CartPole-v1:\n  n_steps: 64\n   gamma: [0.9\n")
+    with pytest.raises(BadInput, match=r"malformed YAML in .*zoo\.yml at line 3"):
+        load_zoo_file(path)
+
+
+@pytest.mark.parametrize("text", ["- a\n- b\n", "CartPole-v1: 3\n"])
+def test_not_a_zoo_file(tmp_path, text):
+    with pytest.raises(BadInput, match="is not a zoo config"):
+        load_zoo_file(write(tmp_path, text))
+
+
+def test_missing_entry_and_missing_file(tmp_path):
+    with pytest.raises(BadInput, match="has no entry for Hopper-v5 and no 'default' entry"):
+        select_entry({"CartPole-v1": {}}, "Hopper-v5", source="f")
+    with pytest.raises(BadInput, match="cannot read config file"):
+        load_zoo_file(tmp_path / "absent.yml")
+
+
+def test_written_entry_reads_back_identically(tmp_path):
+    run = resolve_run_config(
+        algo="ppo",
+        env_id="CartPole-v1",
+        preset="stochastic",
+        overrides=[
+            "learning_rate=lin_1e-3",
+            "n_steps=64",
+            "policy_kwargs=dict(net_arch=dict(pi=[32], vf=[32]), activation_fn=nn.ReLU)",
+            "normalize=dict(norm_obs=True, norm_reward=False)",
+        ],
+        seed=1,
+    )
+    text = zoo_yaml({run.env_id: to_zoo_entry(run)}, header="made by a test")
+    assert text.startswith("# made by a test\nCartPole-v1:\n")
+    raw = yaml.safe_load(text)["CartPole-v1"]
+    assert raw["learning_rate"] == "lin_0.001"
+    assert raw["clip_range"] == 0.3  # the stochastic preset
+    assert raw["policy_kwargs"] == (
+        "dict(normalize_observations=True, normalize_rewards=False, net_arch=dict(pi=[32], vf=[32]), "
+        "activation_fn=nn.ReLU)"
+    )
+    path = write(tmp_path, text)
+    again = resolve_run_config(algo="ppo", env_id="CartPole-v1", config_path=path, seed=1)
+    assert to_zoo_entry(again) == to_zoo_entry(run)
+    assert again.hyperparameters["policy_kwargs"] == run.hyperparameters["policy_kwargs"]
+    assert again.hyperparameters["learning_rate"](0.25) == pytest.approx(2.5e-4)
+
+
+def test_precedence_defaults_preset_config_overrides(tmp_path):
+    path = write(tmp_path, "CartPole-v1:\n  gamma: 0.95\n  n_epochs: 4\n  n_timesteps: 5000\n")
+    run = resolve_run_config(
+        algo="ppo",
+        env_id="CartPole-v1",
+        preset="locomotion",  # lr 1e-4, gamma 0.995, gae_lambda 0.97, 15 epochs
+        config_path=path,
+        overrides=["n_epochs=2"],
+    )
+    hp = run.hyperparameters
+    assert hp["learning_rate"] == 1e-4  # preset over the default 3e-4
+    assert hp["gae_lambda"] == 0.97  # preset
+    assert hp["gamma"] == 0.95  # config entry over the preset
+    assert hp["n_epochs"] == 2  # -p over the config entry
+    assert hp["batch_size"] == 64  # the algorithm's default
+    assert run.n_timesteps == 5000
+    assert run.policy == "MlpPolicy"
+
+
+def test_goal_env_defaults_to_multi_input_policy():
+    run = resolve_run_config(algo="a2c", env_id="FetchReach-v4", n_timesteps=100)
+    assert run.policy == "MultiInputPolicy"
+
+
+def test_format_python_literal_inverts_parsing():
+    value = {"net_arch": {"pi": [64, 64], "vf": [64]}, "activation_fn": nn.Tanh, "log_std_init": -1.5}
+    text = format_python_literal(value)
+    assert text == "dict(net_arch=dict(pi=[64, 64], vf=[64]), activation_fn=nn.Tanh, log_std_init=-1.5)"
+    assert parse_policy_kwargs(text) == value
+    with pytest.raises(ValueError, match="cannot be written"):
+        format_python_literal({"features_extractor_class": RunConfig})
+
+
+@pytest.mark.parametrize("algo", ["trpo", "ppo", "a2c"])
+def test_shipped_zoo_configs_build(algo):
+    """Every entry of zoo_configs/<algo>.yml resolves and is accepted by the constructor."""
+    path = ZOO_CONFIGS / f"{algo}.yml"
+    zoo = load_zoo_file(path)
+    assert set(zoo) == SHIPPED_ENVS
+    for key in zoo:
+        env_id = "Acrobot-v1" if key == "default" else key
+        run = resolve_run_config(algo=algo, env_id=env_id, config_path=path, seed=0)
+        model = build_model(run, device="cpu")
+        model.get_env().close()  # type: ignore[union-attr]
+        assert isinstance(model, {"trpo": TRPO, "ppo": PPO, "a2c": A2C}[algo])
+        if key.startswith("Fetch"):
+            assert run.policy == "MultiInputPolicy"
+            assert run.hyperparameters["policy_kwargs"]["normalize_observations"] is True

@@ -1,0 +1,96 @@
+# sb3-trust A2C hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
+#   sb3-trust train --algo a2c --env Hopper-v5 --config zoo_configs/a2c.yml
+# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip).
+# Presets are written in PPO's vocabulary; A2C keeps their learning rate, gamma, GAE lambda, entropy and value
+# coefficients and gradient clipping, and drops the rest (sb3_trust.presets.preset_kwargs).
+
+# The specification's default preset (sb3_trust.presets "default", mapped to A2C); not yet measured.
+default:
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  vf_coef: 0.5
+  ent_coef: 0.01
+  max_grad_norm: 0.5
+
+# RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/a2c.yml), adapted: the specification's
+# shared 256-256 ReLU network instead of SB3's 64-64; not yet measured.
+CartPole-v1:
+  n_envs: 8
+  n_timesteps: !!float 5e5
+  policy: MlpPolicy
+  ent_coef: 0.0
+
+# RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/a2c.yml, its Pendulum entry), adapted:
+# Adam instead of `use_rms_prop: True` (sb3-trust's A2C takes the optimizer from policy_kwargs), and the
+# specification's network; not yet measured.
+Pendulum-v1:
+  normalize: true
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  n_steps: 8
+  gae_lambda: 0.9
+  vf_coef: 0.4
+  gamma: 0.9
+  normalize_advantage: false
+  learning_rate: lin_7e-4
+  use_sde: true
+  policy_kwargs: "dict(log_std_init=-2, ortho_init=False)"
+
+# === MuJoCo locomotion ===
+# From the locomotion preset (lr 1e-4, gamma 0.995, GAE lambda 0.97), with in-model normalization and
+# 8 environments per update (A2C's rollouts are 5 steps); not yet measured.
+HalfCheetah-v5: &locomotion
+  normalize: true
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-4
+  gamma: 0.995
+  gae_lambda: 0.97
+
+# From the locomotion preset; not yet measured.
+Hopper-v5:
+  <<: *locomotion
+
+# From the locomotion preset; not yet measured.
+Walker2d-v5:
+  <<: *locomotion
+
+# From the locomotion preset; not yet measured.
+Ant-v5:
+  <<: *locomotion
+
+# From the locomotion preset, with a longer budget for Humanoid; not yet measured.
+Humanoid-v5:
+  <<: *locomotion
+  n_timesteps: !!float 2e6
+
+# From the locomotion preset; not yet measured.
+Swimmer-v5:
+  <<: *locomotion
+
+# === gymnasium-robotics manipulation (goal environments: Dict observations) ===
+# From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95); not yet measured.
+FetchReach-v4: &manipulation
+  normalize: true
+  n_envs: 8
+  n_timesteps: !!float 2e5
+  policy: MultiInputPolicy
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+
+# From the manipulation preset; not yet measured.
+FetchReachDense-v4:
+  <<: *manipulation
+
+# From the manipulation preset, with a longer budget (pushing is much harder than reaching); not yet measured.
+FetchPush-v4:
+  <<: *manipulation
+  n_timesteps: !!float 2e6

@@ -1,0 +1,104 @@
+# sb3-trust PPO hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
+#   sb3-trust train --algo ppo --env Hopper-v5 --config zoo_configs/ppo.yml
+# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip).
+
+# The specification's default preset (sb3_trust.presets "default"); not yet measured.
+default:
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 3e-4
+  n_steps: 2048
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  vf_coef: 0.5
+  ent_coef: 0.01
+  max_grad_norm: 0.5
+
+# RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
+# network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64; not yet measured.
+Pendulum-v1:
+  n_envs: 4
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_steps: 1024
+  gae_lambda: 0.95
+  gamma: 0.9
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: !!float 1e-3
+  clip_range: 0.2
+  use_sde: true
+  sde_sample_freq: 4
+
+# RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
+# network instead of SB3's 64-64; not yet measured.
+CartPole-v1:
+  n_envs: 8
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_steps: 32
+  batch_size: 256
+  gae_lambda: 0.8
+  gamma: 0.98
+  n_epochs: 20
+  ent_coef: 0.0
+  learning_rate: lin_0.001
+  clip_range: lin_0.2
+
+# === MuJoCo locomotion ===
+# From the locomotion preset (lr 1e-4, gamma 0.995, GAE lambda 0.97, clip 0.2, 15 epochs), with in-model
+# normalization; not yet measured.
+HalfCheetah-v5: &locomotion
+  normalize: true
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-4
+  gamma: 0.995
+  gae_lambda: 0.97
+  clip_range: 0.2
+  n_epochs: 15
+
+# From the locomotion preset; not yet measured.
+Hopper-v5:
+  <<: *locomotion
+
+# From the locomotion preset; not yet measured.
+Walker2d-v5:
+  <<: *locomotion
+
+# From the locomotion preset; not yet measured.
+Ant-v5:
+  <<: *locomotion
+
+# From the locomotion preset, with RL Zoo's longer budget for Humanoid; not yet measured.
+Humanoid-v5:
+  <<: *locomotion
+  n_timesteps: !!float 1e7
+
+# From the locomotion preset; not yet measured.
+Swimmer-v5:
+  <<: *locomotion
+
+# === gymnasium-robotics manipulation (goal environments: Dict observations) ===
+# From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs); not yet measured.
+FetchReach-v4: &manipulation
+  normalize: true
+  n_timesteps: !!float 2e5
+  policy: MultiInputPolicy
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  n_epochs: 10
+
+# From the manipulation preset; not yet measured.
+FetchReachDense-v4:
+  <<: *manipulation
+
+# From the manipulation preset, with a longer budget (pushing is much harder than reaching); not yet measured.
+FetchPush-v4:
+  <<: *manipulation
+  n_timesteps: !!float 2e6

@@ -1,0 +1,96 @@
+# sb3-trust TRPO hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
+#   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml
+# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip).
+# Presets are written in PPO's vocabulary; for TRPO their learning rate and batch size are the critic's and
+# their epochs are n_critic_updates (sb3_trust.presets.preset_kwargs).
+
+# The specification's default preset (sb3_trust.presets "default", mapped to TRPO); not yet measured.
+default:
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 3e-4
+  n_steps: 2048
+  batch_size: 64
+  n_critic_updates: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.01
+
+# RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
+# network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64; not yet measured.
+CartPole-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_steps: 512
+  batch_size: 512
+  cg_damping: !!float 1e-3
+  gae_lambda: 0.98
+  gamma: 0.99
+  learning_rate: !!float 1e-3
+  n_critic_updates: 20
+
+# RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
+# network instead of SB3's 64-64; not yet measured.
+Pendulum-v1:
+  n_envs: 2
+  n_timesteps: !!float 1e5
+  policy: MlpPolicy
+  n_steps: 1024
+  gamma: 0.9
+  n_critic_updates: 15
+  use_sde: true
+  sde_sample_freq: 4
+
+# === MuJoCo locomotion ===
+# From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
+# normalization; not yet measured.
+HalfCheetah-v5: &locomotion
+  normalize: true
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-4
+  gamma: 0.995
+  gae_lambda: 0.97
+  n_critic_updates: 15
+
+# From the locomotion preset; not yet measured.
+Hopper-v5:
+  <<: *locomotion
+
+# From the locomotion preset; not yet measured.
+Walker2d-v5:
+  <<: *locomotion
+
+# From the locomotion preset; not yet measured.
+Ant-v5:
+  <<: *locomotion
+
+# From the locomotion preset, with RL Zoo's longer budget for Humanoid; not yet measured.
+Humanoid-v5:
+  <<: *locomotion
+  n_timesteps: !!float 2e6
+
+# From the locomotion preset; not yet measured.
+Swimmer-v5:
+  <<: *locomotion
+
+# === gymnasium-robotics manipulation (goal environments: Dict observations) ===
+# From the manipulation preset (critic lr 3e-4, gamma 0.99, GAE lambda 0.95, 10 critic epochs); not yet measured.
+FetchReach-v4: &manipulation
+  normalize: true
+  n_timesteps: !!float 2e5
+  policy: MultiInputPolicy
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_critic_updates: 10
+
+# From the manipulation preset; not yet measured.
+FetchReachDense-v4:
+  <<: *manipulation
+
+# From the manipulation preset, with a longer budget (pushing is much harder than reaching); not yet measured.
+FetchPush-v4:
+  <<: *manipulation
+  n_timesteps: !!float 2e6
