@@ -107,3 +107,30 @@ def test_dict_observations_normalize_each_array_entry_and_round_trip(algo, tmp_p
     model.save(tmp_path / "dict.zip")
     actions, _ = algo.load(tmp_path / "dict.zip").predict(obs, deterministic=True)
     np.testing.assert_array_equal(actions, expected)
+
+
+@pytest.mark.parametrize("algo", [PPO, A2C])
+def test_numpy_actor_computes_the_torch_actor_mean(algo):
+    # PPO: separate Tanh MLPs; A2C: the shared ReLU trunk; both with observation normalization
+    model = algo("MlpPolicy", "HalfCheetah-v5", seed=0, n_steps=64, policy_kwargs=dict(normalize_observations=True))
+    model.learn(64)  # non-trivial normalization statistics
+    policy = model.policy
+    actor = policy.numpy_actor()
+    assert actor is not None
+    obs = np.stack([model.observation_space.sample() for _ in range(8)]).clip(-5, 5)
+    with th.no_grad():
+        expected = policy.get_distribution(th.as_tensor(obs)).get_actions(deterministic=True).numpy()
+    np.testing.assert_allclose(actor.mean(obs), expected, rtol=1e-5, atol=1e-6)
+    np.random.seed(0)  # noqa: NPY002  (the global generator is the one SB3 seeds)
+    first = actor.sample(obs)
+    np.random.seed(0)  # noqa: NPY002  (the global generator is the one SB3 seeds)
+    np.testing.assert_array_equal(actor.sample(obs), first)
+
+
+def test_numpy_actor_declines_structures_it_does_not_cover():
+    assert PPO("MlpPolicy", "CartPole-v1").policy.numpy_actor() is None  # categorical
+    assert PPO("MlpPolicy", "Pendulum-v1", use_sde=True).policy.numpy_actor() is None
+    assert PPO("MultiInputPolicy", "FetchReach-v4").policy.numpy_actor() is None  # Dict observations
+    silu = PPO("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(activation_fn=th.nn.SiLU))
+    assert silu.policy.numpy_actor() is None
+    silu.learn(64)  # and the torch path takes over

@@ -10,6 +10,7 @@ values and log-probabilities as SB3's per-step computation.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -144,7 +145,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             policy.reset_noise(env.num_envs)
         callback.on_rollout_start()
 
-        sample_actions = policy.sample_actions if isinstance(policy, TrustActorCriticPolicy) else _sb3_sample(policy)
+        sample_actions = _action_sampler(policy, self.device)
         is_box = isinstance(self.action_space, spaces.Box)
         low, high = (self.action_space.low, self.action_space.high) if is_box else (None, None)  # type: ignore[attr-defined]
         truncated_final_obs: list[tuple[int, int, Any]] = []
@@ -155,8 +156,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             if self.use_sde and self.sde_sample_freq > 0 and step % self.sde_sample_freq == 0:
                 policy.reset_noise(env.num_envs)
 
-            with th.no_grad():
-                actions = sample_actions(obs_as_tensor(self._last_obs, self.device)).cpu().numpy()
+            actions = sample_actions(self._last_obs)
             clipped_actions = actions
             if is_box:
                 clipped_actions = (
@@ -280,11 +280,26 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         )
 
 
-def _sb3_sample(policy: ActorCriticPolicy):
-    """Action sampling for a policy that is not one of ours (e.g. loaded from an SB3 or sb3-contrib zip)."""
+def _action_sampler(policy: ActorCriticPolicy, device: th.device) -> Callable[[Any], np.ndarray]:
+    """``observations -> sampled actions`` for one rollout step, as NumPy arrays.
 
-    def sample(obs: TensorObs) -> th.Tensor:
-        actions = policy.get_distribution(obs).get_actions(deterministic=False)
-        return actions.reshape((-1, *policy.action_space.shape))  # type: ignore[misc]
+    The NumPy actor where the policy's structure allows it, else the policy's ``sample_actions`` (actor only),
+    else, for a policy that is not one of ours (e.g. loaded from an SB3 or sb3-contrib zip), SB3's
+    distribution object.
+    """
+    if isinstance(policy, TrustActorCriticPolicy):
+        numpy_actor = policy.numpy_actor()
+        if numpy_actor is not None:
+            return numpy_actor.sample
+        torch_sample = policy.sample_actions
+    else:
+
+        def torch_sample(obs: TensorObs) -> th.Tensor:
+            actions = policy.get_distribution(obs).get_actions(deterministic=False)
+            return actions.reshape((-1, *policy.action_space.shape))  # type: ignore[misc]
+
+    def sample(obs: Any) -> np.ndarray:
+        with th.no_grad():
+            return torch_sample(obs_as_tensor(obs, device)).cpu().numpy()
 
     return sample

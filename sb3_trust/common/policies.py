@@ -15,6 +15,7 @@ expressions on the hot paths (diagonal Gaussian, categorical); every other case 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -22,12 +23,12 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.distributions import CategoricalDistribution, DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_trust.common.distributions import categorical_log_prob_entropy, gaussian_entropy, gaussian_log_prob
-from sb3_trust.common.normalization import ObservationNormalizer, RewardScaler
+from sb3_trust.common.normalization import ObservationNormalizer, RewardScaler, RunningMeanStd
 
 SPEC_ACTOR_CRITIC_ARCH: dict[str, list[int]] = {"pi": [256, 256], "vf": [256, 256]}
 SPEC_SHARED_ARCH: list[int] = [256, 256]
@@ -71,6 +72,82 @@ class SharedMlpExtractor(nn.Module):
 
     def forward_critic(self, features: th.Tensor) -> th.Tensor:
         return self.shared_net(features)
+
+
+# activations the NumPy actor knows (in place, on float32 arrays)
+_NUMPY_ACTIVATIONS: dict[type[nn.Module], Callable[[np.ndarray], np.ndarray]] = {
+    nn.Tanh: lambda x: np.tanh(x, out=x),
+    nn.ReLU: lambda x: np.maximum(x, 0.0, out=x),
+}
+
+
+class NumpyGaussianActor:
+    """The actor of a plain MLP Gaussian policy evaluated with NumPy, for single steps of rollout collection.
+
+    A batch of a few observations through a 256-unit MLP is a few microseconds of arithmetic, which PyTorch's
+    per-operation dispatch and module calls multiply several times over; NumPy's overhead is far lower. The
+    weights are views of the policy's parameters (the optimizer updates them in place), so nothing is copied.
+    The mean is the same as PyTorch's to float32 rounding (tested to 1e-5); noise comes from NumPy's global
+    generator, which SB3's ``set_random_seed`` seeds, so seeded runs stay deterministic.
+    """
+
+    def __init__(self, policy: TrustActorCriticPolicy, trunk: nn.Sequential) -> None:
+        self.layers: list[tuple[np.ndarray, np.ndarray, Callable[[np.ndarray], np.ndarray] | None]] = []
+        modules = list(trunk)
+        for i, module in enumerate(modules):
+            if isinstance(module, nn.Linear):
+                following = modules[i + 1] if i + 1 < len(modules) else None
+                activation = _NUMPY_ACTIVATIONS.get(type(following)) if following is not None else None
+                self.layers.append((_view(module.weight).T, _view(module.bias), activation))
+        head = policy.action_net
+        assert isinstance(head, nn.Linear)  # checked by build()
+        self.layers.append((_view(head.weight).T, _view(head.bias), None))
+        self.log_std = _view(policy.log_std)
+        normalizer = policy.obs_normalizer
+        rms: RunningMeanStd | None = None if normalizer is None else normalizer.stats["obs"]  # type: ignore[assignment]
+        self.obs_mean = None if rms is None else _view(rms._mean32)
+        self.obs_inv_std = None if rms is None else _view(rms._inv_std32)
+        self.clip = policy.clip_observations
+
+    @classmethod
+    def build(cls, policy: TrustActorCriticPolicy) -> NumpyGaussianActor | None:
+        """The NumPy actor for ``policy``, or None when its structure is not the plain one this covers."""
+        if not policy._is_gaussian or policy.use_sde or policy.device.type != "cpu":
+            return None
+        if not isinstance(policy.pi_features_extractor, FlattenExtractor) or len(policy.observation_space.shape) != 1:  # type: ignore[arg-type]
+            return None
+        extractor = policy.mlp_extractor
+        trunk = getattr(extractor, "shared_net" if isinstance(extractor, SharedMlpExtractor) else "policy_net", None)
+        if not isinstance(trunk, nn.Sequential):
+            return None
+        for module in trunk:
+            if not isinstance(module, nn.Linear) and type(module) not in _NUMPY_ACTIVATIONS:
+                return None
+        if not isinstance(policy.action_net, nn.Linear):
+            return None
+        return cls(policy, trunk)
+
+    def mean(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float32)
+        if self.obs_mean is not None:
+            x = np.clip((x - self.obs_mean) * self.obs_inv_std, -self.clip, self.clip)
+        for weight_t, bias, activation in self.layers:
+            x = x @ weight_t
+            x += bias
+            if activation is not None:
+                x = activation(x)
+        return x
+
+    def sample(self, obs: np.ndarray) -> np.ndarray:
+        mean = self.mean(obs)
+        # the global generator on purpose: SB3's set_random_seed seeds it, as it seeds torch's
+        noise = np.random.standard_normal(mean.shape).astype(np.float32)  # noqa: NPY002
+        return mean + noise * np.exp(self.log_std)
+
+
+def _view(tensor: th.Tensor) -> np.ndarray:
+    """A NumPy view (no copy) of a CPU tensor's current values."""
+    return tensor.detach().numpy()
 
 
 class TrustActorCriticPolicy(ActorCriticPolicy):
@@ -177,6 +254,10 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         mean = self.action_net(latent_pi)
         actions = mean if deterministic else mean + th.randn_like(mean) * self.log_std.exp()
         return actions, self.value_net(latent_vf), gaussian_log_prob(actions, mean, self.log_std)
+
+    def numpy_actor(self) -> NumpyGaussianActor | None:
+        """A NumPy evaluation of the actor for rollout steps, when the policy has the plain structure."""
+        return NumpyGaussianActor.build(self)
 
     def sample_actions(self, obs: PyTorchObs) -> th.Tensor:
         """Stochastic actions from the actor alone (no critic pass), as used during rollout collection."""
