@@ -141,7 +141,7 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
     )
     success = "" if evaluation.success_rate is None else f", success rate {evaluation.success_rate:.2f}"
     print(
-        f"final evaluation ({evaluation.n_episodes} deterministic episodes): return "
+        f"final evaluation ({_episodes(evaluation.n_episodes)}, deterministic): return "
         f"{evaluation.mean_reward:.2f} +/- {evaluation.std_reward:.2f}{success}"
     )
     print(f"files in {result.output}/: {', '.join(result.files)}")
@@ -164,13 +164,17 @@ def _eval(args: argparse.Namespace, argv: Sequence[str]) -> int:
         print(json.dumps({**asdict(result), **fields, "deterministic": report.deterministic}))
         return 0
     mode = "deterministic" if report.deterministic else "stochastic"
-    print(f"{report.algo.upper()} {report.model} on {report.env_id}, {result.n_episodes} {mode} episodes")
+    print(f"{report.algo.upper()} {report.model} on {report.env_id}, {_episodes(result.n_episodes)}, {mode}")
     print(
         f"return {result.mean_reward:.2f} +/- {result.std_reward:.2f} (mean +/- std), length {result.mean_length:.1f}"
     )
     if result.success_rate is not None:
         print(f"success rate {result.success_rate:.2f}")
     return 0
+
+
+def _episodes(count: int) -> str:
+    return f"{count} episode" if count == 1 else f"{count} episodes"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

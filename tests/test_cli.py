@@ -30,9 +30,6 @@ from sb3_trust.config import load_zoo_file
 # the console script pip installed beside this interpreter (pyproject: sb3-trust = "sb3_trust.cli:main")
 SCRIPT = Path(sys.executable).parent / "sb3-trust"
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-# gymnasium-robotics prints a release notice (about its Adroit environments) to stderr on import, which
-# `import sb3_trust` triggers; it is not ours, so it is left out when counting our error lines
-FOREIGN_NOTICE = "Farama-Foundation/Gymnasium-Robotics"
 
 
 def sb3_trust(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
@@ -40,10 +37,6 @@ def sb3_trust(*args: str | Path, cwd: Path | None = None) -> subprocess.Complete
     return subprocess.run(
         [str(SCRIPT), *map(str, args)], capture_output=True, text=True, env=ENV, cwd=cwd, timeout=300, check=False
     )
-
-
-def own_stderr_lines(result: subprocess.CompletedProcess[str]) -> list[str]:
-    return [line for line in result.stderr.splitlines() if line.strip() and FOREIGN_NOTICE not in line]
 
 
 def policy_state(path: Path) -> dict[str, th.Tensor]:
@@ -73,10 +66,11 @@ TRAIN_RUNS = {
         "policy_kwargs=dict(net_arch=dict(pi=[32, 32], vf=[32, 32]), activation_fn=nn.ReLU)",
         "normalize=dict(norm_obs=True, norm_reward=False)",
     ],
-    # A2C in 2 subprocess environments, 10 updates of 2 x 10 steps
+    # A2C in 2 subprocess environments, 10 updates of 2 x 10 steps, RL Zoo's normalize: true
     "a2c_subproc": [
         "train", "--algo", "a2c", "--env", "CartPole-v1", "--n-timesteps", "200", "--seed", "1",
-        "--n-envs", "2", "--vec-env", "subproc", "--n-eval-episodes", "1", "--no-progress-bar", "-p", "n_steps=10",
+        "--n-envs", "2", "--vec-env", "subproc", "--n-eval-episodes", "1", "--no-progress-bar",
+        "-p", "n_steps=10", "normalize=true",
     ],
 }  # fmt: skip
 
@@ -125,7 +119,7 @@ def test_train_writes_the_run_folder(cartpole_run):
     lines = result.stdout.splitlines()
     assert lines[-3].startswith("trained PPO on CartPole-v1: 512 steps in ")
     assert "steps/s), seed 3" in lines[-3]
-    assert lines[-2].startswith("final evaluation (2 deterministic episodes): return ")
+    assert lines[-2].startswith("final evaluation (2 episodes, deterministic): return ")
     assert lines[-1].startswith(f"files in {output}/: command.txt, config.yml")
     evaluation = json.loads((output / "evaluation.json").read_text())
     assert evaluation["n_episodes"] == 2
@@ -179,7 +173,7 @@ def test_train_then_eval_pendulum_trpo(trained):
     result = sb3_trust("eval", output / "model.zip", "--n-episodes", "2", "--seed", "1", "--stochastic")
     check_ok(result)
     lines = result.stdout.splitlines()
-    assert lines[0] == f"TRPO {output / 'model.zip'} on Pendulum-v1, 2 stochastic episodes"
+    assert lines[0] == f"TRPO {output / 'model.zip'} on Pendulum-v1, 2 episodes, stochastic"
     # Pendulum's episodes are 200 steps, with rewards in [-16.3, 0]
     assert lines[1].startswith("return -")
     assert lines[1].endswith("(mean +/- std), length 200.0")
@@ -190,7 +184,11 @@ def test_train_a2c_in_subprocess_envs(trained):
     output, result = trained["a2c_subproc"]
     check_ok(result)
     assert "trained A2C on CartPole-v1: 200 steps" in result.stdout
-    assert load_zoo_file(output / "config.yml")["CartPole-v1"]["n_envs"] == 2
+    entry = load_zoo_file(output / "config.yml")["CartPole-v1"]
+    assert entry["n_envs"] == 2
+    # normalize: true is written back as the in-model normalization it turned on
+    assert entry["policy_kwargs"] == "dict(normalize_observations=True, normalize_rewards=True)"
+    assert "normalize" not in entry
 
 
 # --- eval of zips from sb3-trust, SB3 and sb3-contrib ---------------------------------------------------
@@ -332,7 +330,7 @@ def test_bad_input(bad_input_results, case):
     result, output = bad_input_results[case]
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
-    lines = own_stderr_lines(result)
+    lines = result.stderr.splitlines()
     assert len(lines) == 1, lines
     assert lines[0].startswith("sb3-trust: error: ")
     assert BAD_INPUTS[case][1] in lines[0]
