@@ -136,3 +136,23 @@ def test_fisher_vector_product_leaves_shared_extractor_parameters_in_place():
     fvp(th.randn(sum(p.numel() for p in actor)))
     assert used == "analytic"
     assert {name: id(p) for name, p in policy.named_parameters()} == before
+
+
+@pytest.mark.parametrize("policy_class", [TrustActorCriticPolicy, SharedActorCriticPolicy])
+def test_hand_written_mlp_jacobian_vector_product_equals_torch_func(policy_class):
+    from sb3_trust.common.fisher import _functional_jacobian_vector_product, _mlp_jacobian_vector_product
+
+    # float32, with observation normalization: Tanh separate networks and the shared ReLU trunk
+    policy = policy_class(OBS_SPACE, ACTION_SPACES["gaussian"][0], lambda _: 1e-3, normalize_observations=True)
+    policy.update_normalization(np.random.default_rng(0).normal(0.3, 2.0, size=(100, 3)))
+    with th.no_grad():
+        policy.action_net.weight.normal_()
+    actor, _ = split_actor_critic_parameters(policy)
+    obs = th.rand(16, 3) * 4 - 2
+    tangents = [th.randn_like(p) for p in actor]
+    by_hand = _mlp_jacobian_vector_product(policy, actor, obs)
+    assert by_hand is not None
+    for got, want in zip(
+        by_hand(tangents), _functional_jacobian_vector_product(policy, actor, obs)(tangents), strict=True
+    ):
+        th.testing.assert_close(got, want, rtol=1e-5, atol=1e-5)

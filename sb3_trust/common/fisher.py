@@ -24,6 +24,7 @@ from torch.func import functional_call, jvp
 
 from sb3_trust.common.distributions import fisher_outputs
 from sb3_trust.common.math import flatten, unflatten_like
+from sb3_trust.common.policies import TrustActorCriticPolicy
 
 FisherVectorProduct = Callable[[th.Tensor], th.Tensor]
 FVP_METHODS = ("analytic", "double_backprop")
@@ -78,6 +79,25 @@ def make_fisher_vector_product(
 
     outputs, metric = found
     batch_size = outputs[0].shape[0]
+    jacobian_vector_product = _mlp_jacobian_vector_product(policy, actor_params, obs)
+    if jacobian_vector_product is None:
+        jacobian_vector_product = _functional_jacobian_vector_product(policy, actor_params, obs)
+
+    def fvp(vector: th.Tensor) -> th.Tensor:
+        weighted = metric(jacobian_vector_product(unflatten_like(vector, actor_params)))
+        grads = th.autograd.grad(outputs, actor_params, grad_outputs=weighted, retain_graph=True)
+        return flatten(grads) / batch_size + damping * vector
+
+    return fvp, "analytic"
+
+
+JacobianVectorProduct = Callable[[list[th.Tensor]], list[th.Tensor]]
+
+
+def _functional_jacobian_vector_product(
+    policy: ActorCriticPolicy, actor_params: list[nn.Parameter], obs: th.Tensor | dict[str, th.Tensor]
+) -> JacobianVectorProduct:
+    """``J v`` for any policy, by ``torch.func.jvp`` through ``get_distribution`` with swapped parameters."""
     names = {id(p): name for name, p in policy.named_parameters()}
     param_names = ["policy." + names[id(p)] for p in actor_params]
     module = _DistributionParameters(policy)
@@ -89,14 +109,68 @@ def make_fisher_vector_product(
         # restore the original parameters of such a module after the call)
         return functional_call(module, dict(zip(param_names, values, strict=True)), (obs,), tie_weights=False)
 
-    def fvp(vector: th.Tensor) -> th.Tensor:
-        tangents = tuple(unflatten_like(vector, actor_params))
-        _, jacobian_vector = jvp(outputs_of, primals, tangents)  # type: ignore[misc]
-        weighted = metric(list(jacobian_vector))
-        grads = th.autograd.grad(outputs, actor_params, grad_outputs=weighted, retain_graph=True)
-        return flatten(grads) / batch_size + damping * vector
+    def jacobian_vector_product(tangents: list[th.Tensor]) -> list[th.Tensor]:
+        _, jacobian_vector = jvp(outputs_of, primals, tuple(tangents))  # type: ignore[misc]
+        return list(jacobian_vector)
 
-    return fvp, "analytic"
+    return jacobian_vector_product
+
+
+def _mlp_jacobian_vector_product(
+    policy: ActorCriticPolicy, actor_params: list[nn.Parameter], obs: th.Tensor | dict[str, th.Tensor]
+) -> JacobianVectorProduct | None:
+    """``J v`` written out for the plain MLP Gaussian actor (``plain_gaussian_trunk``): tangents pushed
+    through each layer by hand, ``dz = dh W^T + h dW^T + db`` then the activation's derivative, on activations
+    computed once. Same numbers as ``torch.func.jvp`` without its per-call cost. None for other policies."""
+    if not isinstance(policy, TrustActorCriticPolicy) or not isinstance(obs, th.Tensor):
+        return None
+    trunk = policy.plain_gaussian_trunk()
+    if trunk is None:
+        return None
+    linears: list[nn.Linear] = [m for m in trunk if isinstance(m, nn.Linear)] + [policy.action_net]  # type: ignore[list-item]
+    structure = [p for layer in linears for p in (layer.weight, layer.bias)] + [policy.log_std]
+    if {id(p) for p in structure} != {id(p) for p in actor_params} or len(structure) != len(actor_params):
+        return None
+    position = {id(p): i for i, p in enumerate(actor_params)}
+
+    with th.no_grad():  # inputs of every linear layer and the derivative of the activation after it
+        observations = policy.normalize_obs(obs)
+        assert isinstance(observations, th.Tensor)  # a flat Box (plain_gaussian_trunk)
+        h = th.flatten(observations.to(policy.log_std.dtype), start_dim=1)
+        inputs: list[th.Tensor] = []
+        derivatives: list[th.Tensor | None] = []
+        modules = list(trunk)
+        for i, module in enumerate(modules):
+            if isinstance(module, nn.Linear):
+                inputs.append(h)
+                h = module(h)
+                following = modules[i + 1] if i + 1 < len(modules) else None
+                if isinstance(following, nn.Tanh):
+                    h = th.tanh(h)
+                    derivatives.append(1.0 - h.square())
+                elif isinstance(following, nn.ReLU):
+                    derivatives.append((h > 0).to(h.dtype))
+                    h = th.relu(h)
+                else:
+                    derivatives.append(None)
+        inputs.append(h)  # input of the mean head
+        derivatives.append(None)
+        scale = th.exp(policy.log_std).expand(h.shape[0], -1)
+
+    def jacobian_vector_product(tangents: list[th.Tensor]) -> list[th.Tensor]:
+        dh: th.Tensor | None = None
+        for layer, h_in, derivative in zip(linears, inputs, derivatives, strict=True):
+            d_weight = tangents[position[id(layer.weight)]]
+            d_bias = tangents[position[id(layer.bias)]]
+            dz = th.addmm(d_bias, h_in, d_weight.T)
+            if dh is not None:
+                dz = dz + dh @ layer.weight.detach().T
+            dh = dz if derivative is None else dz * derivative
+        assert dh is not None
+        d_log_std = tangents[position[id(policy.log_std)]]
+        return [dh, scale * d_log_std]
+
+    return jacobian_vector_product
 
 
 def _double_backprop_fvp(

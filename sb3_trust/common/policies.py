@@ -112,18 +112,8 @@ class NumpyGaussianActor:
     @classmethod
     def build(cls, policy: TrustActorCriticPolicy) -> NumpyGaussianActor | None:
         """The NumPy actor for ``policy``, or None when its structure is not the plain one this covers."""
-        if not policy._is_gaussian or policy.use_sde or policy.device.type != "cpu":
-            return None
-        if not isinstance(policy.pi_features_extractor, FlattenExtractor) or len(policy.observation_space.shape) != 1:  # type: ignore[arg-type]
-            return None
-        extractor = policy.mlp_extractor
-        trunk = getattr(extractor, "shared_net" if isinstance(extractor, SharedMlpExtractor) else "policy_net", None)
-        if not isinstance(trunk, nn.Sequential):
-            return None
-        for module in trunk:
-            if not isinstance(module, nn.Linear) and type(module) not in _NUMPY_ACTIVATIONS:
-                return None
-        if not isinstance(policy.action_net, nn.Linear):
+        trunk = policy.plain_gaussian_trunk()
+        if trunk is None or policy.device.type != "cpu":
             return None
         return cls(policy, trunk)
 
@@ -254,6 +244,22 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         mean = self.action_net(latent_pi)
         actions = mean if deterministic else mean + th.randn_like(mean) * self.log_std.exp()
         return actions, self.value_net(latent_vf), gaussian_log_prob(actions, mean, self.log_std)
+
+    def plain_gaussian_trunk(self) -> nn.Sequential | None:
+        """The actor's MLP trunk when the actor is the plain structure that fast paths cover: flat Box
+        observations (no features-extractor parameters), a ``Sequential`` of ``Linear`` and Tanh/ReLU layers,
+        a linear mean head and a state-independent log-std (no gSDE). None otherwise."""
+        if not self._is_gaussian or self.use_sde or not isinstance(self.action_net, nn.Linear):
+            return None
+        if not isinstance(self.pi_features_extractor, FlattenExtractor) or len(self.observation_space.shape) != 1:  # type: ignore[arg-type]
+            return None
+        extractor = self.mlp_extractor
+        trunk = getattr(extractor, "shared_net" if isinstance(extractor, SharedMlpExtractor) else "policy_net", None)
+        if not isinstance(trunk, nn.Sequential):
+            return None
+        if any(not isinstance(m, nn.Linear) and type(m) not in _NUMPY_ACTIVATIONS for m in trunk):
+            return None
+        return trunk
 
     def numpy_actor(self) -> NumpyGaussianActor | None:
         """A NumPy evaluation of the actor for rollout steps, when the policy has the plain structure."""
