@@ -194,52 +194,51 @@ def test_train_a2c_in_subprocess_envs(trained):
 # --- eval of zips from sb3-trust, SB3 and sb3-contrib ---------------------------------------------------
 
 
-def test_eval_reports_success_rate_of_goal_envs(tmp_path):
+def eval_report(args: list[str | Path], *, in_subprocess: bool, capsys: pytest.CaptureFixture[str]) -> dict:
+    """``sb3-trust eval ... --json`` through the console script, or through ``cli.main`` in this process."""
+    if in_subprocess:
+        result = sb3_trust("eval", *args, "--json")
+        check_ok(result)
+        return json.loads(result.stdout)
+    assert main(["eval", *map(str, args), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_eval_reports_success_rate_of_goal_envs(tmp_path, capsys):
     model = A2C("MultiInputPolicy", "FetchReach-v4", n_steps=5, seed=0, policy_kwargs={"net_arch": [16]})
     model.save(tmp_path / "fetch.zip")
-    result = sb3_trust("eval", tmp_path / "fetch.zip", "--env", "FetchReach-v4", "--n-episodes", "2", "--json")
-    check_ok(result)
-    report = json.loads(result.stdout)
+    args: list[str | Path] = [tmp_path / "fetch.zip", "--env", "FetchReach-v4", "--n-episodes", "2"]
+    report = eval_report(args, in_subprocess=False, capsys=capsys)
     assert report["algo"] == "a2c"
     assert report["n_episodes"] == 2
     # FetchReach reports is_success: the rate over 2 episodes is 0, 0.5 or 1 (not null)
     assert report["success_rate"] in (0.0, 0.5, 1.0)
 
 
-REFERENCE_ZIPS = {
-    # name: (class, env id, expected algorithm, constructor arguments for a tiny network and rollout)
-    "sb3_ppo": (SB3PPO, "CartPole-v1", "ppo", {"n_steps": 64, "batch_size": 32}),
-    "sb3_a2c": (SB3A2C, "CartPole-v1", "a2c", {}),
-    "contrib_trpo": (ContribTRPO, "Pendulum-v1", "trpo", {"n_steps": 64, "batch_size": 32}),
-}
-
-
-def test_eval_of_sb3_and_sb3_contrib_zips_matches_their_own_evaluation(tmp_path):
-    expected = {}
-    for name, (algo_class, env_id, _, kwargs) in REFERENCE_ZIPS.items():
-        model = algo_class("MlpPolicy", env_id, seed=0, policy_kwargs={"net_arch": [16]}, **kwargs)
-        model.learn(64)
-        model.save(tmp_path / f"{name}.zip")
-        # the library's own evaluation, on the environment `eval --seed 5` makes
-        rewards, _ = evaluate_policy(
-            model, make_vec_env(env_id, n_envs=1, seed=5), n_eval_episodes=2, return_episode_rewards=True
-        )
-        expected[name] = rewards
-
-    def evaluate(name: str) -> subprocess.CompletedProcess[str]:
-        env_id = REFERENCE_ZIPS[name][1]
-        return sb3_trust(
-            "eval", tmp_path / f"{name}.zip", "--env", env_id, "--n-episodes", "2", "--seed", "5", "--json"
-        )
-
-    with ThreadPoolExecutor(max_workers=3) as pool:
-        results = dict(zip(REFERENCE_ZIPS, pool.map(evaluate, REFERENCE_ZIPS), strict=True))
-    for name, result in results.items():
-        check_ok(result)
-        report = json.loads(result.stdout)
-        assert report["algo"] == REFERENCE_ZIPS[name][2], name
-        # loaded into sb3-trust's class of the same algorithm, the model acts exactly as in its own library
-        assert report["episode_rewards"] == pytest.approx(expected[name]), name
+@pytest.mark.parametrize(
+    ("algo_class", "env_id", "algo", "kwargs", "in_subprocess"),
+    [
+        (SB3PPO, "CartPole-v1", "ppo", {"n_steps": 64, "batch_size": 32}, True),
+        (ContribTRPO, "Pendulum-v1", "trpo", {"n_steps": 64, "batch_size": 32}, True),
+        (SB3A2C, "CartPole-v1", "a2c", {}, False),  # in this process: each script start costs seconds of imports
+    ],
+    ids=["sb3_ppo", "contrib_trpo", "sb3_a2c"],
+)
+def test_eval_of_sb3_and_sb3_contrib_zips_matches_their_own_evaluation(
+    tmp_path, capsys, algo_class, env_id, algo, kwargs, in_subprocess
+):
+    model = algo_class("MlpPolicy", env_id, seed=0, policy_kwargs={"net_arch": [16]}, **kwargs)
+    model.learn(64)
+    model.save(tmp_path / "model.zip")
+    # the library's own evaluation, on the environment `eval --seed 5` makes
+    expected, _ = evaluate_policy(
+        model, make_vec_env(env_id, n_envs=1, seed=5), n_eval_episodes=2, return_episode_rewards=True
+    )
+    args: list[str | Path] = [tmp_path / "model.zip", "--env", env_id, "--n-episodes", "2", "--seed", "5"]
+    report = eval_report(args, in_subprocess=in_subprocess, capsys=capsys)
+    assert report["algo"] == algo  # told from the zip
+    # loaded into sb3-trust's class of the same algorithm, the model acts exactly as in its own library
+    assert report["episode_rewards"] == pytest.approx(expected)
 
 
 # --- bad input: exit status 2, one line on stderr, no traceback, nothing written ----------------------------
