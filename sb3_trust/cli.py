@@ -15,7 +15,7 @@ from typing import NoReturn
 
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
-from sb3_trust.training import ALGORITHMS, VEC_ENVS, evaluate_zip, resolve_run_config, train
+from sb3_trust.training import ALGORITHMS, DEFAULT_N_TIMESTEPS, VEC_ENVS, evaluate_zip, resolve_run_config, train
 
 PROG = "sb3-trust"
 
@@ -65,9 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.add_argument("--env", required=True, metavar="ENV_ID", help="gymnasium environment id")
     train_parser.add_argument("--preset", choices=list(PRESETS), help="a hyperparameter preset of the specification")
     train_parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML file of hyperparameters")
-    train_parser.add_argument("--n-timesteps", type=_positive_int, metavar="N", help="total environment steps")
+    train_parser.add_argument(
+        "--n-timesteps",
+        type=_positive_int,
+        metavar="N",
+        help=f"total environment steps (default: the config entry's n_timesteps, else {DEFAULT_N_TIMESTEPS})",
+    )
     train_parser.add_argument("--seed", type=_seed, metavar="S", help="random seed (default: drawn and recorded)")
-    train_parser.add_argument("--n-envs", type=_positive_int, metavar="K", help="environments stepped together")
+    train_parser.add_argument(
+        "--n-envs",
+        type=_positive_int,
+        metavar="K",
+        help="environments stepped together (default: the config's, else 1)",
+    )
     train_parser.add_argument(
         "--vec-env", choices=list(VEC_ENVS), default="dummy", help="step the environments in one process or many"
     )
@@ -84,7 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a hyperparameter (values in YAML: 64, 3e-4, lin_3e-4, true, 'dict(net_arch=[64, 64])')",
     )
-    train_parser.add_argument("--n-eval-episodes", type=_positive_int, default=5, help="final evaluation episodes")
+    train_parser.add_argument(
+        "--n-eval-episodes", type=_positive_int, default=5, metavar="N", help="episodes of the final evaluation"
+    )
     train_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
     train_parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
     train_parser.add_argument("--log-stdout", action="store_true", help="print SB3's log table after each update")

@@ -265,9 +265,10 @@ def train(
 
     :raises BadInput: before anything is written, if the run cannot start
     """
-    if run.seed is None:  # draw one, so that the written config reproduces this run too
-        run = replace(run, seed=int(np.random.SeedSequence().generate_state(1)[0] >> 1))
     folder = Path(output) if output is not None else default_output(run)
+    # without a seed one is drawn (and written into config.yml), so that every run can be reproduced
+    seed = run.seed if run.seed is not None else int(np.random.SeedSequence().generate_state(1)[0] >> 1)
+    run = replace(run, seed=seed)
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
         raise BadInput(f"output folder {folder} already exists and is not empty; choose another --output")
     config_text = config_yaml(run, command=command, folder=folder)
@@ -287,8 +288,7 @@ def train(
 
     write_episodes(recorder.episodes, folder / "episodes.csv")
     plot_learning_curve(recorder.episodes, folder / "learning_curve.png", title=f"{run.algo.upper()} on {run.env_id}")
-    assert run.seed is not None  # drawn above
-    eval_env = make_env(run.env_id, seed=run.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
+    eval_env = make_env(run.env_id, seed=seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
     evaluation = evaluate(model, eval_env, n_episodes=n_eval_episodes, deterministic=True)
     eval_env.close()
     (folder / "evaluation.json").write_text(json.dumps(asdict(evaluation), indent=2) + "\n")
