@@ -34,7 +34,8 @@ Pendulum-v1:
   sde_sample_freq: 4
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
-# network instead of SB3's 64-64; not yet measured.
+# network instead of SB3's 64-64. One seed so far: 500.0 +/- 0.0 over 10 deterministic episodes (the maximum),
+#   sb3-trust train --algo ppo --env CartPole-v1 --config zoo_configs/ppo.yml --seed 0
 CartPole-v1:
   n_envs: 8
   n_timesteps: !!float 1e5

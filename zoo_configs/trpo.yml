@@ -31,7 +31,8 @@ CartPole-v1:
   n_critic_updates: 20
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
-# network instead of SB3's 64-64; not yet measured.
+# network instead of SB3's 64-64. One seed so far: -119 +/- 72 over 10 deterministic episodes,
+#   sb3-trust train --algo trpo --env Pendulum-v1 --config zoo_configs/trpo.yml --seed 0
 Pendulum-v1:
   n_envs: 2
   n_timesteps: !!float 1e5
