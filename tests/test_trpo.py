@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zipfile
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -249,6 +251,10 @@ def test_save_load_round_trip_predicts_identical_actions(tmp_path):
     actions, _ = loaded.predict(obs, deterministic=True)
     np.testing.assert_array_equal(actions, expected)
     assert loaded.cg_max_steps == model.cg_max_steps
+    with zipfile.ZipFile(tmp_path / "trpo.zip") as archive:
+        data = archive.read("data").decode()
+    assert "actor_params" not in data  # the parameter split is rebuilt on load, not pickled
+    assert {id(p) for p in loaded.actor_params} <= {id(p) for p in loaded.policy.parameters()}
     # and the loaded model keeps training
     loaded.set_env(make_vec_env("Pendulum-v1"))
     loaded.learn(256)

@@ -168,6 +168,11 @@ class TRPO(TrustOnPolicyAlgorithm):
             self.critic_params, lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
         )
 
+    def _excluded_save_params(self) -> list[str]:
+        # rebuilt from the policy's structure by _setup_model on load; pickling them would store the actor's
+        # and critic's tensors a second time in the zip's data
+        return [*super()._excluded_save_params(), "actor_params", "critic_params"]
+
     def train(self) -> None:
         """One TRPO update of the actor, then ``n_critic_updates`` epochs of critic regression."""
         self.policy.set_training_mode(True)
