@@ -1,0 +1,267 @@
+"""The ``tune`` command's arguments: :func:`add_tune_arguments` fills a parser (``sb3-trust tune``), and
+:func:`run_tune` runs what it parsed. ``python -m sb3_trust.tuning`` is the same command on its own.
+
+Exit status: 0 success, 2 bad input (one line on stderr, raised as :class:`~sb3_trust.config.BadInput` by
+:func:`run_tune`, printed by :func:`main`), 1 anything else (no trial completed, a worker process crashed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from rich.console import Console
+
+from sb3_trust.config import BadInput
+from sb3_trust.presets import PRESETS
+from sb3_trust.training import ALGORITHMS
+from sb3_trust.tuning.report import BEST_FILE
+from sb3_trust.tuning.spaces import SEARCH_MODES
+from sb3_trust.tuning.study import JOURNAL_FILE, PRUNERS, SAMPLERS
+from sb3_trust.tuning.tuner import TuneSettings, tune
+
+PROG = "sb3-trust tune"
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
+def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``tune`` command's options, added to ``parser``."""
+    parser.description = (
+        "Tune hyperparameters with Optuna, starting from a preset (trial 0 of a new study). Each trial trains "
+        "--n-seeds seeds for --n-timesteps steps, evaluates them deterministically --n-evaluations times "
+        "(reported to the pruner), and scores the best of the per-evaluation means over seeds. Writes "
+        f"{BEST_FILE} (RL Zoo format: sb3-trust train --config DIR/{BEST_FILE}), trials.csv and PNG plots into "
+        f"--output; the study lives in DIR/{JOURNAL_FILE} unless --storage says otherwise, so the same command "
+        "again resumes it, and workers on many machines share one study through an RDB --storage URL."
+    )
+    parser.add_argument("--algo", required=True, choices=list(ALGORITHMS), help="the algorithm")
+    parser.add_argument(
+        "--env",
+        required=True,
+        nargs="+",
+        metavar="ENV_ID",
+        help="gymnasium environment id; several: each trial trains on all and scores the mean normalized return",
+    )
+    parser.add_argument("--preset", default="default", choices=list(PRESETS), help="the preset the search starts from")
+    parser.add_argument("--n-trials", required=True, type=_positive_int, metavar="N", help="trials this command runs")
+    parser.add_argument(
+        "--n-timesteps", required=True, type=_positive_int, metavar="N", help="training steps per seed of a trial"
+    )
+    parser.add_argument(
+        "--search",
+        default="full",
+        choices=list(SEARCH_MODES),
+        help="full: the specification's ranges; narrow: half as wide, centred on the preset (default: full)",
+    )
+    parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)")
+    parser.add_argument(
+        "-p",
+        "--hyperparameter",
+        dest="overrides",
+        action="extend",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="fixed hyperparameter on top of preset and config, e.g. n_steps=512 'policy_kwargs=dict(net_arch=[64])'",
+    )
+    parser.add_argument("--n-envs", type=_positive_int, metavar="K", help="environments stepped together")
+    parser.add_argument(
+        "--storage",
+        metavar="URL",
+        help=f"Optuna RDB URL (postgresql://...) or journal file path (default: DIR/{JOURNAL_FILE})",
+    )
+    parser.add_argument("--study-name", metavar="NAME", help="default: <algo>-<env>-<preset>-<search>")
+    parser.add_argument("--output", metavar="DIR", help="output folder (default: runs/tune_<study name>)")
+    parser.add_argument("--n-jobs", type=_positive_int, default=1, metavar="J", help="worker processes (default 1)")
+    parser.add_argument("--n-seeds", type=_positive_int, default=1, metavar="K", help="seeds per trial (default 1)")
+    parser.add_argument(
+        "--n-evaluations", type=_positive_int, default=5, metavar="E", help="evaluations per trial (default 5)"
+    )
+    parser.add_argument(
+        "--n-eval-episodes", type=_positive_int, default=5, metavar="N", help="episodes per evaluation (default 5)"
+    )
+    parser.add_argument("--pruner", default="median", choices=list(PRUNERS), help="default: median")
+    parser.add_argument("--sampler", default="tpe", choices=list(SAMPLERS), help="default: tpe")
+    parser.add_argument(
+        "--n-startup-trials",
+        type=_count,
+        default=5,
+        metavar="N",
+        help="random trials before TPE, and finished trials before the median pruner prunes (default 5)",
+    )
+    parser.add_argument("--timeout", type=_seconds, metavar="SECONDS", help="no trial starts after this time")
+    parser.add_argument(
+        "--max-trials",
+        type=_positive_int,
+        metavar="N",
+        help="stop every worker (on any host) once the study holds N complete or pruned trials",
+    )
+    parser.add_argument(
+        "--enqueue",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE,...",
+        help="an extra first trial of a new study: changes of searched hyperparameters from the preset",
+    )
+    parser.add_argument(
+        "--reference-return",
+        action="append",
+        default=[],
+        metavar="ENV_ID=RETURN",
+        help="with several --env: the return scored 1 (default: the env's reward_threshold); random scores 0",
+    )
+    parser.add_argument("--seed", type=_count, default=0, metavar="S", help="base of trial and sampler seeds")
+    parser.add_argument(
+        "--heartbeat-interval",
+        type=_positive_int,
+        default=60,
+        metavar="SECONDS",
+        help="a running trial's heartbeat; one silent for 3 intervals (its worker died) is retried (default 60)",
+    )
+    parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
+    parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
+
+
+def settings_from_args(args: argparse.Namespace, *, command: str = "") -> TuneSettings:
+    return TuneSettings(
+        algo=args.algo,
+        env_ids=tuple(args.env),
+        n_trials=args.n_trials,
+        n_timesteps=args.n_timesteps,
+        preset=args.preset,
+        config_path=args.config,
+        overrides=tuple(args.overrides),
+        n_envs=args.n_envs,
+        search=args.search,
+        storage=args.storage,
+        study_name=args.study_name,
+        output=args.output,
+        n_jobs=args.n_jobs,
+        n_seeds=args.n_seeds,
+        n_evaluations=args.n_evaluations,
+        n_eval_episodes=args.n_eval_episodes,
+        pruner=args.pruner,
+        sampler=args.sampler,
+        n_startup_trials=args.n_startup_trials,
+        timeout=args.timeout,
+        max_trials=args.max_trials,
+        enqueue=tuple(args.enqueue),
+        reference_returns=tuple(args.reference_return),
+        seed=args.seed,
+        heartbeat_interval=args.heartbeat_interval,
+        device=args.device,
+        progress_bar=not args.no_progress_bar,
+        command=command,
+    )
+
+
+def canonical_command(args: argparse.Namespace) -> str:
+    """The command line that reproduces ``args``, every option spelled out (recorded in the study)."""
+    words = ["sb3-trust", "tune", "--algo", args.algo, "--env", *args.env, "--preset", args.preset]
+    words += ["--n-trials", str(args.n_trials), "--n-timesteps", str(args.n_timesteps), "--search", args.search]
+    optional = {
+        "--config": args.config,
+        "--n-envs": args.n_envs,
+        "--storage": args.storage,
+        "--study-name": args.study_name,
+        "--output": args.output,
+        "--timeout": args.timeout,
+        "--max-trials": args.max_trials,
+    }
+    words += [item for key, value in optional.items() if value is not None for item in (key, str(value))]
+    for flag, value in (
+        ("--n-jobs", args.n_jobs),
+        ("--n-seeds", args.n_seeds),
+        ("--n-evaluations", args.n_evaluations),
+        ("--n-eval-episodes", args.n_eval_episodes),
+        ("--pruner", args.pruner),
+        ("--sampler", args.sampler),
+        ("--n-startup-trials", args.n_startup_trials),
+        ("--seed", args.seed),
+    ):
+        words += [flag, str(value)]
+    for item in args.enqueue:
+        words += ["--enqueue", item]
+    for item in args.reference_return:
+        words += ["--reference-return", item]
+    if args.overrides:
+        words += ["-p", *args.overrides]
+    return shlex.join(words)
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    """Run the ``tune`` command parsed by a parser that :func:`add_tune_arguments` filled.
+
+    :return: 0 if ``best.yml`` was written and every worker exited cleanly, else 1
+    :raises BadInput: for bad input, before anything is written
+    """
+    console = Console()
+    if not console.is_terminal:  # a log file: the whole table rather than rich's default 80 columns
+        console = Console(width=200)
+    result = tune(settings_from_args(args, command=canonical_command(args)), console=console)
+    resumed = "created" if result.created else "resumed"
+    print(f"study {result.study.study_name!r} {resumed}: {len(result.study.trials)} trials in total")
+    for note in result.notes:
+        print(f"note: {note}")
+    print(f"files in {result.output}/: {', '.join(result.files)}")
+    crashed = [code for code in result.worker_exit_codes if code != 0]
+    if crashed:
+        print(f"{PROG}: error: {len(crashed)} worker process(es) exited with status {crashed}", file=sys.stderr)
+        return 1
+    if result.n_complete == 0:
+        print(f"{PROG}: error: no trial completed; see fail_reason in {result.output}/trials.csv", file=sys.stderr)
+        return 1
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its usage errors raised as :class:`BadInput` (one line, exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise BadInput(f"{message} (see '{self.prog} --help')")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m sb3_trust.tuning ...``; returns the exit status."""
+    parser = _Parser(prog="python -m sb3_trust.tuning")
+    add_tune_arguments(parser)
+    try:
+        return run_tune(parser.parse_args(list(sys.argv[1:] if argv is None else argv)))
+    except BadInput as error:
+        print(f"{PROG}: error: {error}", file=sys.stderr)
+        return 2
+
+
+__all__ = ["add_tune_arguments", "canonical_command", "main", "run_tune", "settings_from_args"]

@@ -1,0 +1,397 @@
+"""``sb3-trust tune`` as a function: check everything, open or resume the study, run the workers, report.
+
+Everything a user can get wrong (algorithm, env ids, preset, config, numbers, storage) is checked before the
+output folder is made, so bad input leaves nothing behind and raises :class:`~sb3_trust.config.BadInput`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import re
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import optuna
+import yaml
+from optuna.trial import FrozenTrial, TrialState
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from sb3_trust.config import BadInput, RunConfig, to_zoo_entry
+from sb3_trust.presets import PRESETS
+from sb3_trust.training import build_model, resolve_run_config
+from sb3_trust.tuning.objective import Objective, random_return
+from sb3_trust.tuning.report import BEST_FILE, TRIALS_FILE, best_config, print_summary, write_plots, write_trials_csv
+from sb3_trust.tuning.spaces import SEARCH_MODES, SearchMode, SearchSpace, search_space
+from sb3_trust.tuning.study import (
+    FINISHED,
+    JOURNAL_FILE,
+    PRUNERS,
+    SAMPLERS,
+    LocalTickets,
+    StudySpec,
+    create_or_load,
+    open_storage,
+    run_worker,
+    run_workers,
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class TuneSettings:
+    """Everything ``sb3-trust tune`` takes (the command line's options, by the same names)."""
+
+    algo: str
+    """Algorithm: ``trpo``, ``ppo`` or ``a2c``."""
+    env_ids: tuple[str, ...]
+    """Environment ids; with several, each trial trains on all of them and scores the mean normalized return."""
+    n_trials: int
+    """Trials this command runs (shared by its workers); rerunning the command adds as many again."""
+    n_timesteps: int
+    """Environment steps of training per seed (and env) of a trial."""
+    preset: str = "default"
+    """The preset the search starts from: trial 0 of a new study, and the centre of a narrow search."""
+    config_path: str | None = None
+    """A zoo config file on top of the preset (its entry for the env, or ``default``)."""
+    overrides: tuple[str, ...] = ()
+    """``KEY=VALUE`` on top of preset and config: fixed values (or the base value of a searched argument)."""
+    n_envs: int | None = None
+    """Environments stepped together in every trial."""
+    search: SearchMode = "full"
+    """``full``: the specification's ranges; ``narrow``: half as wide, centred on the base."""
+    storage: str | None = None
+    """Optuna RDB URL, or a journal file path; default: ``study.journal`` in the output folder."""
+    study_name: str | None = None
+    """Default: ``<algo>-<env ids>-<preset>-<search>``, so that the same command resumes the same study."""
+    output: str | None = None
+    """Output folder; default: ``runs/tune_<study name>``."""
+    n_jobs: int = 1
+    """Worker processes on this machine (processes, not threads: training holds the GIL)."""
+    n_seeds: int = 1
+    """Seeds every trial is trained with; the objective averages over them."""
+    n_evaluations: int = 5
+    """Evaluations during a trial's training, each reported to the pruner."""
+    n_eval_episodes: int = 5
+    """Deterministic episodes per evaluation (per seed)."""
+    pruner: str = "median"
+    sampler: str = "tpe"
+    n_startup_trials: int = 5
+    """Random trials before TPE models the results, and trials finished before the median pruner prunes."""
+    timeout: float | None = None
+    """Seconds after which no new trial starts (a running trial is finished)."""
+    max_trials: int | None = None
+    """Finished (complete or pruned) trials in the whole study at which every worker, on any host, stops."""
+    enqueue: tuple[str, ...] = ()
+    """Extra first trials of a new study: ``KEY=VALUE,KEY=VALUE`` changes of searched arguments from the base."""
+    reference_returns: tuple[str, ...] = ()
+    """``ENV_ID=RETURN``: the return that scores 1 when several envs are tuned (default: the env's
+    ``reward_threshold``); a random policy scores 0."""
+    seed: int = 0
+    """Base of the trial seeds (``seed + number * n_seeds + k``) and of the samplers' seeds."""
+    heartbeat_interval: int = 60
+    """Seconds between a running trial's heartbeats; a trial silent for three intervals is retried."""
+    device: str = "auto"
+    progress_bar: bool = True
+    command: str = ""
+    """The command line, recorded in the study and in ``best.yml``."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TuneResult:
+    study: optuna.Study
+    output: Path
+    files: list[str]
+    notes: list[str] = field(default_factory=list)
+    created: bool = False
+    """Whether this command created the study (else it resumed it)."""
+    worker_exit_codes: list[int] = field(default_factory=list)
+
+    @property
+    def n_complete(self) -> int:
+        return len(self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Plan:
+    """The checked settings: what the study and its workers need."""
+
+    settings: TuneSettings
+    base_runs: tuple[RunConfig, ...]
+    space: SearchSpace
+    enqueued: tuple[dict[str, Any], ...]
+    study_name: str
+    output: Path
+    storage_url: str
+
+
+def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResult:
+    """Run ``settings.n_trials`` trials of the study (creating it, or resuming it), then write ``best.yml``,
+    ``trials.csv`` and the plots into the output folder and print a summary table.
+
+    :raises BadInput: before anything is written, for bad input
+    """
+    console = console or Console()
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # the progress bar and the table say what INFO would
+    plan = _plan(settings)
+    if "://" in plan.storage_url:
+        open_storage(plan.storage_url, heartbeat_interval=settings.heartbeat_interval)  # reachable, before mkdir
+    plan.output.mkdir(parents=True, exist_ok=True)
+    spec = StudySpec(
+        storage_url=plan.storage_url,
+        study_name=plan.study_name,
+        objective=Objective(
+            space=plan.space,
+            base_runs=plan.base_runs,
+            n_seeds=settings.n_seeds,
+            n_evaluations=settings.n_evaluations,
+            n_eval_episodes=settings.n_eval_episodes,
+            seed=settings.seed,
+            device=settings.device,
+        ),
+        sampler=settings.sampler,
+        pruner=settings.pruner,
+        n_startup_trials=settings.n_startup_trials,
+        seed=settings.seed,
+        heartbeat_interval=settings.heartbeat_interval,
+        max_trials=settings.max_trials,
+        deadline=None if settings.timeout is None else time.time() + settings.timeout,
+    )
+    objective_attrs = {
+        "algo": settings.algo,
+        "env_ids": list(settings.env_ids),
+        "n_timesteps": settings.n_timesteps,
+        "n_seeds": settings.n_seeds,
+        "n_evaluations": settings.n_evaluations,
+        "n_eval_episodes": settings.n_eval_episodes,
+    }
+    study, created = create_or_load(
+        spec,
+        user_attrs={
+            **objective_attrs,
+            "command": settings.command,
+            "preset": settings.preset,
+            "search": settings.search,
+            "search_space": plan.space.describe(),
+            "base": {run.env_id: to_zoo_entry(run) for run in plan.base_runs},
+        },
+        check=objective_attrs,
+    )
+    spec = replace(spec, n_previous_trials=len(study.get_trials(deepcopy=False)))
+    if len(settings.env_ids) > 1:
+        spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
+    if created:
+        base = plan.base_runs[0].hyperparameters
+        study.enqueue_trial(plan.space.parameters(base), user_attrs={"source": f"preset {settings.preset}"})
+        for changes in plan.enqueued:
+            study.enqueue_trial(plan.space.parameters({**base, **changes}), user_attrs={"source": "--enqueue"})
+
+    exit_codes: list[int] = []
+    with _progress(console, settings) as progress:
+        task = progress.add_task("trials", total=settings.n_trials, best="")
+        before = _n_finished(study)
+
+        def refresh(*_: Any) -> None:
+            done = _n_finished(study) - before
+            progress.update(task, completed=min(done, settings.n_trials), best=_best_text(study))
+
+        if settings.n_jobs == 1:
+            run_worker(spec, LocalTickets(settings.n_trials), on_trial_end=refresh)
+        else:
+            exit_codes = run_workers(spec, n_trials=settings.n_trials, n_jobs=settings.n_jobs, on_progress=refresh)
+        refresh()
+
+    study = spec.load()  # fresh from the storage: the workers' trials
+    return _report(study, plan, console=console, created=created, exit_codes=exit_codes)
+
+
+def _report(study: optuna.Study, plan: _Plan, *, console: Console, created: bool, exit_codes: list[int]) -> TuneResult:
+    output = plan.output
+    write_trials_csv(study, output / TRIALS_FILE)
+    files = [TRIALS_FILE]
+    plots, notes = write_plots(study, output)
+    files += plots
+    if study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        text = best_config(study, plan.space, plan.base_runs, command=plan.settings.command, output=output)
+        (output / BEST_FILE).write_text(text)
+        files.insert(0, BEST_FILE)
+    else:
+        notes.append(f"{BEST_FILE}: no trial completed (see fail_reason in {TRIALS_FILE})")
+    print_summary(console, study, plan.space)
+    return TuneResult(
+        study=study, output=output, files=files, notes=notes, created=created, worker_exit_codes=exit_codes
+    )
+
+
+def _n_finished(study: optuna.Study) -> int:
+    return len(study.get_trials(deepcopy=False, states=(*FINISHED, TrialState.FAIL)))
+
+
+def _best_text(study: optuna.Study) -> str:
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    if not complete:
+        return ""
+    best: FrozenTrial = max(complete, key=lambda trial: trial.value if trial.value is not None else float("-inf"))
+    return f"best {best.value:.4g} (trial {best.number})"
+
+
+@contextlib.contextmanager
+def _progress(console: Console, settings: TuneSettings) -> Iterator[Progress]:
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("{task.fields[best]}"),
+        console=Console(stderr=True),
+        disable=not settings.progress_bar,
+    )
+    with progress:
+        yield progress
+
+
+# --- checking the settings --------------------------------------------------------------------------------
+
+
+def _plan(settings: TuneSettings) -> _Plan:
+    if settings.preset not in PRESETS:
+        raise BadInput(f"unknown preset {settings.preset!r}: choose one of {', '.join(PRESETS)}")
+    if settings.search not in SEARCH_MODES:
+        raise BadInput(f"unknown search mode {settings.search!r}: choose one of {', '.join(SEARCH_MODES)}")
+    if settings.pruner not in PRUNERS:
+        raise BadInput(f"unknown pruner {settings.pruner!r}: choose one of {', '.join(PRUNERS)}")
+    if settings.sampler not in SAMPLERS:
+        raise BadInput(f"unknown sampler {settings.sampler!r}: choose one of {', '.join(SAMPLERS)}")
+    if not settings.env_ids or len(set(settings.env_ids)) != len(settings.env_ids):
+        raise BadInput("--env needs one or more distinct environment ids")
+    for name in ("n_trials", "n_timesteps", "n_jobs", "n_seeds", "n_evaluations", "n_eval_episodes"):
+        _check_positive(name, getattr(settings, name))
+    _check_positive("heartbeat_interval", settings.heartbeat_interval)
+    if settings.max_trials is not None:
+        _check_positive("max_trials", settings.max_trials)
+    if settings.timeout is not None and not settings.timeout > 0:
+        raise BadInput(f"--timeout must be a positive number of seconds, got {settings.timeout!r}")
+    if settings.n_startup_trials < 0:
+        raise BadInput(f"--n-startup-trials must be 0 or more, got {settings.n_startup_trials}")
+    if settings.n_evaluations > settings.n_timesteps:
+        raise BadInput(f"--n-evaluations ({settings.n_evaluations}) exceeds --n-timesteps ({settings.n_timesteps})")
+
+    base_runs = tuple(
+        resolve_run_config(
+            algo=settings.algo,
+            env_id=env_id,
+            preset=settings.preset,
+            config_path=settings.config_path,
+            overrides=settings.overrides,
+            n_timesteps=settings.n_timesteps,
+            n_envs=settings.n_envs,
+        )
+        for env_id in settings.env_ids
+    )
+    first = base_runs[0]
+    try:
+        space = search_space(settings.algo, first.hyperparameters, mode=settings.search, n_envs=first.n_envs)
+    except ValueError as error:
+        raise BadInput(str(error)) from error
+    for run in base_runs:  # the base must build (bad hyperparameters are caught before any trial)
+        build_model(replace(run, seed=settings.seed), device="cpu").get_env().close()  # type: ignore[union-attr]
+    enqueued = tuple(_parse_enqueue(item, space) for item in settings.enqueue)
+    if len(settings.env_ids) > 1:
+        _reference_returns(settings)  # checked now, used when the study is opened
+
+    study_name = settings.study_name or "-".join(
+        [settings.algo, "+".join(settings.env_ids), settings.preset, settings.search]
+    )
+    if not study_name.strip():
+        raise BadInput("--study-name must not be empty")
+    output = Path(settings.output) if settings.output else Path("runs") / f"tune_{_safe(study_name)}"
+    if output.exists() and not output.is_dir():
+        raise BadInput(f"output {output} exists and is not a folder")
+    storage_url = settings.storage or str(output / JOURNAL_FILE)
+    if "://" not in storage_url and Path(storage_url).is_dir():
+        raise BadInput(f"--storage {storage_url} is a folder; give a journal file path or a database URL")
+    if "://" not in storage_url and settings.storage and not Path(storage_url).parent.is_dir():
+        raise BadInput(f"--storage {storage_url}: folder {Path(storage_url).parent} does not exist")
+    return _Plan(
+        settings=settings,
+        base_runs=base_runs,
+        space=space,
+        enqueued=enqueued,
+        study_name=study_name,
+        output=output,
+        storage_url=storage_url,
+    )
+
+
+def _check_positive(name: str, value: Any) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise BadInput(f"--{name.replace('_', '-')} must be a positive integer, got {value!r}")
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", name)
+
+
+def _parse_enqueue(item: str, space: SearchSpace) -> dict[str, Any]:
+    """``learning_rate=1e-4,n_epochs=5``: values of searched arguments, each inside its dimension."""
+    changes: dict[str, Any] = {}
+    dimensions = {dimension.name: dimension for dimension in space.dimensions}
+    for part in item.split(","):
+        key, sep, text = part.partition("=")
+        key = key.strip()
+        if not sep or key not in dimensions:
+            raise BadInput(f"--enqueue {item!r}: expected NAME=VALUE,... with NAME one of {', '.join(dimensions)}")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            value = text
+        if not dimensions[key].contains(value):
+            raise BadInput(f"--enqueue {item!r}: {key}={value!r} is outside {dimensions[key].describe()}")
+        changes[key] = value
+    return changes
+
+
+def _reference_returns(settings: TuneSettings) -> dict[str, float]:
+    given: dict[str, float] = {}
+    for item in settings.reference_returns:
+        env_id, sep, text = item.rpartition("=")
+        try:
+            given[env_id] = float(text)
+        except ValueError:
+            raise BadInput(f"--reference-return {item!r}: expected ENV_ID=RETURN") from None
+        if not sep or env_id not in settings.env_ids:
+            raise BadInput(f"--reference-return {item!r}: expected ENV_ID=RETURN for one of the --env ids")
+    references = {}
+    for env_id in settings.env_ids:
+        threshold = given.get(env_id, gym.spec(env_id).reward_threshold)
+        if threshold is None:
+            raise BadInput(
+                f"{env_id} registers no reward_threshold to normalize its returns by; "
+                f"pass --reference-return {env_id}=RETURN"
+            )
+        references[env_id] = float(threshold)
+    return references
+
+
+def _normalization(study: optuna.Study, plan: _Plan) -> dict[str, tuple[float, float]]:
+    """Per env id, (random return, reference return): measured once and kept in the study, so that every
+    worker and every resumed run scores alike."""
+    recorded = study.user_attrs.get("normalization")
+    if recorded is not None:
+        return {env_id: (float(low), float(high)) for env_id, (low, high) in recorded.items()}
+    references = _reference_returns(plan.settings)
+    normalization = {
+        run.env_id: (random_return(run, n_episodes=10, seed=plan.settings.seed), references[run.env_id])
+        for run in plan.base_runs
+    }
+    for env_id, (low, high) in normalization.items():
+        if not high > low:
+            raise BadInput(f"{env_id}: the reference return {high} is not above a random policy's {low:.4g}")
+    study.set_user_attr("normalization", {env_id: list(pair) for env_id, pair in normalization.items()})
+    return normalization
+
+
+__all__ = ["TuneResult", "TuneSettings", "tune"]

@@ -1,0 +1,336 @@
+"""The tuner: search spaces, studies of exactly N trials, the preset as trial 0, pruning, failures, worker
+processes, resuming, stale trials, best.yml, bad input.
+
+Budgets are tiny (the numbers asserted are about the study's bookkeeping, not about learning): CartPole-v1 runs
+go through the command line in subprocesses, exactly as a user runs them; pruning and failures use a probe
+environment registered here, whose reward and errors are forced by the seed its trial gets
+(``trial_seeds``), so that which trial is pruned or fails does not depend on how well anything learns.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import optuna
+import pytest
+import yaml
+from gymnasium import spaces
+from optuna.trial import TrialState
+
+from sb3_trust.presets import preset_kwargs
+from sb3_trust.training import EVAL_SEED_OFFSET
+from sb3_trust.tuning.cli import main
+from sb3_trust.tuning.objective import trial_seeds
+from sb3_trust.tuning.spaces import FULL_SPACES, search_space
+from sb3_trust.tuning.study import HEARTBEAT_KEY, JOURNAL_FILE, open_storage
+
+ENV = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+# CartPole trials: 2 evaluations of 2 episodes over 1024 steps (4 rollouts of 256), a 16-unit network: ~1 s each
+CARTPOLE = [
+    "--algo", "ppo", "--env", "CartPole-v1", "--preset", "default", "--n-timesteps", "1024",
+    "--n-evaluations", "2", "--n-eval-episodes", "2", "--no-progress-bar",
+    "-p", "n_steps=256", "policy_kwargs=dict(net_arch=[16])",
+]  # fmt: skip
+SEARCHED_PPO = ["learning_rate", "clip_range", "gamma", "gae_lambda", "n_epochs", "batch_size"]
+
+
+def tune_command(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "sb3_trust.tuning", *map(str, args)], capture_output=True, text=True, env=ENV
+    )
+
+
+def check_ok(result: subprocess.CompletedProcess[str]) -> None:
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def load(folder: Path, name: str) -> optuna.Study:
+    return optuna.load_study(study_name=name, storage=open_storage(str(folder / JOURNAL_FILE), heartbeat_interval=60))
+
+
+# --- search spaces ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("algo", ["ppo", "trpo", "a2c"])
+@pytest.mark.parametrize("preset", ["default", "manipulation", "locomotion", "stochastic"])
+@pytest.mark.parametrize("mode", ["full", "narrow"])
+def test_every_preset_lies_in_its_space(algo, preset, mode):
+    from sb3_trust.training import resolve_run_config
+
+    base = resolve_run_config(algo=algo, env_id="Pendulum-v1", preset=preset, n_timesteps=1).hyperparameters
+    space = search_space(algo, base, mode=mode)
+    for dimension in space.dimensions:
+        assert dimension.contains(base[dimension.name]), dimension.describe()
+    # enqueuing the base gives back exactly its values (gamma goes through 1 - gamma and back)
+    parameters = space.parameters(base)
+    for dimension in space.dimensions:
+        assert dimension.from_parameter(parameters[dimension.parameter]) == base[dimension.name]
+
+
+def test_ppo_ranges_are_the_specifications():
+    base = {**preset_kwargs("ppo", "default")}
+    space = {d.name: d for d in search_space("ppo", base).dimensions}
+    assert list(space) == SEARCHED_PPO
+    assert (space["learning_rate"].low, space["learning_rate"].high, space["learning_rate"].log) == (1e-5, 1e-3, True)
+    assert (space["clip_range"].low, space["clip_range"].high) == (0.1, 0.3)
+    assert (space["gae_lambda"].low, space["gae_lambda"].high) == (0.9, 0.98)
+    assert (space["n_epochs"].low, space["n_epochs"].high) == (3, 15)
+    assert space["batch_size"].choices == (32, 64, 128)
+    # gamma 0.95..0.999 is searched as 1 - gamma in 0.001..0.05 on a log scale, under another parameter name
+    gamma = space["gamma"]
+    assert (gamma.low, gamma.high, gamma.log, gamma.parameter) == (0.95, 0.999, True, "one_minus_gamma")
+
+
+def test_narrow_is_half_the_width_around_the_preset():
+    base = preset_kwargs("ppo", "default")  # lr 3e-4, clip 0.2, gamma 0.99, lambda 0.95, 10 epochs, batch 64
+    narrow = {d.name: d for d in search_space("ppo", base, mode="narrow").dimensions}
+    # log10 width of 1e-5..1e-3 is 2 decades; +-0.5 decade around 3e-4: 9.49e-5..9.49e-4
+    assert narrow["learning_rate"].low == pytest.approx(3e-4 / math.sqrt(10))
+    assert narrow["learning_rate"].high == pytest.approx(3e-4 * math.sqrt(10))
+    # 0.1..0.3: +-0.05 around 0.2; 0.9..0.98: +-0.02 around 0.95; 3..15: +-3 around 10
+    assert (narrow["clip_range"].low, narrow["clip_range"].high) == pytest.approx((0.15, 0.25))
+    assert (narrow["gae_lambda"].low, narrow["gae_lambda"].high) == pytest.approx((0.93, 0.97))
+    assert (narrow["n_epochs"].low, narrow["n_epochs"].high) == (7, 13)
+    assert narrow["batch_size"].choices == (32, 64, 128)  # one choice either side of 64
+    # 1 - gamma: log(0.001..0.05) is 3.91 wide; +-0.978 around log(0.01): 1 - gamma in 0.00376..0.0266
+    assert narrow["gamma"].low == pytest.approx(1 - 0.01 * (0.05 / 0.001) ** 0.25)
+    assert narrow["gamma"].high == pytest.approx(1 - 0.01 / (0.05 / 0.001) ** 0.25)
+
+
+def test_spaces_widen_to_the_base_and_skip_minibatches_larger_than_a_rollout():
+    base = {**preset_kwargs("ppo", "default"), "n_steps": 64, "batch_size": 48, "n_epochs": 20}
+    space = {d.name: d for d in search_space("ppo", base).dimensions}
+    assert space["batch_size"].choices == (32, 48, 64)  # 128 > 64 steps per rollout; 48 is the base's
+    assert space["n_epochs"].high == 20
+    a2c = {d.name: d for d in search_space("a2c", preset_kwargs("a2c", "default") | {"n_steps": 5}).dimensions}
+    assert a2c["ent_coef"].low == 0.0  # linear, so A2C's default 0 stays reachable
+    assert set(FULL_SPACES["trpo"][i].name for i in range(7)) == {
+        "learning_rate", "gamma", "gae_lambda", "n_critic_updates", "batch_size", "target_kl", "cg_damping",
+    }  # fmt: skip
+
+
+def test_trial_seeds_come_from_the_trial_number():
+    assert trial_seeds(0, n_seeds=3) == [0, 1, 2]
+    assert trial_seeds(2, n_seeds=3, seed=100) == [106, 107, 108]
+
+
+# --- a CartPole study through the command line: N trials, the preset first, resume, best.yml --------------
+
+
+@pytest.fixture(scope="module")
+def cartpole_study(tmp_path_factory):
+    """The same command twice: 3 trials, then 3 more on the same journal."""
+    folder = tmp_path_factory.mktemp("tune") / "cartpole"
+    command = [*CARTPOLE, "--n-trials", "3", "--output", folder]
+    first = tune_command(*command)
+    first_trials = load(folder, "ppo-CartPole-v1-default-full").get_trials() if first.returncode == 0 else []
+    second = tune_command(*command)
+    return folder, first, first_trials, second
+
+
+def test_study_holds_exactly_n_trials_with_the_preset_first(cartpole_study):
+    _, first, trials, _ = cartpole_study
+    check_ok(first)
+    assert "study 'ppo-CartPole-v1-default-full' created: 3 trials in total" in first.stdout
+    assert [trial.number for trial in trials] == [0, 1, 2]
+    assert all(trial.state == TrialState.COMPLETE for trial in trials)
+    preset = trials[0]
+    assert preset.user_attrs["source"] == "preset default"
+    expected = {name: preset_kwargs("ppo", "default")[name] for name in SEARCHED_PPO}
+    assert {name: preset.user_attrs[name] for name in SEARCHED_PPO} == expected
+    # the objective is the best of the 2 evaluation means, and each trial records both
+    for trial in trials:
+        assert len(trial.user_attrs["evaluations"]) == 2
+        assert trial.value == max(trial.user_attrs["evaluations"])
+        assert trial.user_attrs["seeds"] == [trial.number]
+
+
+def test_rerunning_the_command_resumes(cartpole_study):
+    folder, _, _, second = cartpole_study
+    check_ok(second)
+    assert "study 'ppo-CartPole-v1-default-full' resumed: 6 trials in total" in second.stdout
+    trials = load(folder, "ppo-CartPole-v1-default-full").get_trials()
+    assert [trial.number for trial in trials] == list(range(6))
+    assert [trial.user_attrs.get("source") for trial in trials].count("preset default") == 1  # not enqueued again
+    # the resumed run's sampler is seeded apart from the first run's: no point drawn twice
+    points = [tuple(trial.params[name] for name in sorted(trial.params)) for trial in trials]
+    assert len(set(points)) == 6
+
+
+def test_outputs(cartpole_study):
+    folder, _, _, second = cartpole_study
+    check_ok(second)
+    expected = ["best.yml", "optimization_history.png", "param_importances.png", "parallel_coordinate.png"]
+    for name in [*expected, "trials.csv", JOURNAL_FILE]:
+        assert (folder / name).is_file(), name
+    lines = (folder / "trials.csv").read_text().splitlines()
+    assert len(lines) == 1 + 6  # a header and one row per trial
+    assert "user_attrs_gamma" in lines[0]
+    assert "preset default" in second.stdout  # the summary table
+    best = yaml.safe_load((folder / "best.yml").read_text())
+    entry = best["CartPole-v1"]
+    assert "one_minus_gamma" not in entry
+    study = load(folder, "ppo-CartPole-v1-default-full")
+    assert {name: entry[name] for name in SEARCHED_PPO} == {
+        name: study.best_trial.user_attrs[name] for name in SEARCHED_PPO
+    }
+    assert entry["n_steps"] == 256  # the fixed -p values
+    assert entry["policy_kwargs"] == "dict(net_arch=[16])"
+
+
+def test_best_yml_trains(cartpole_study, tmp_path):
+    folder, _, _, second = cartpole_study
+    check_ok(second)
+    output = tmp_path / "trained"
+    result = subprocess.run(
+        [sys.executable, "-m", "sb3_trust.cli", "train", "--algo", "ppo", "--env", "CartPole-v1", "--config",
+         str(folder / "best.yml"), "--n-timesteps", "256", "--seed", "0", "--n-eval-episodes", "1",
+         "--no-progress-bar", "--output", str(output)],
+        capture_output=True, text=True, env=ENV,
+    )  # fmt: skip
+    check_ok(result)
+    trained = yaml.safe_load((output / "config.yml").read_text())["CartPole-v1"]
+    best = yaml.safe_load((folder / "best.yml").read_text())["CartPole-v1"]
+    assert {name: trained[name] for name in SEARCHED_PPO} == {name: best[name] for name in SEARCHED_PPO}
+
+
+def test_two_worker_processes_share_n_trials(tmp_path):
+    folder = tmp_path / "two"
+    result = tune_command(*CARTPOLE, "--n-trials", "4", "--n-jobs", "2", "--output", folder)
+    check_ok(result)
+    trials = load(folder, "ppo-CartPole-v1-default-full").get_trials()
+    # 4 tickets shared by 2 processes: exactly 4 trials, numbers 0..3 once each, run by both workers
+    assert sorted(trial.number for trial in trials) == [0, 1, 2, 3]
+    assert all(trial.state == TrialState.COMPLETE for trial in trials)
+    assert len({trial.user_attrs["worker"] for trial in trials}) == 2
+    assert trials[0].user_attrs["source"] == "preset default"
+
+
+# --- pruning and failures, forced through the seeds of a probe environment ------------------------------
+
+PRUNED_TRIAL, FAILED_TRIAL = 2, 1
+# the probe env's seeds: trial 1's training env raises, trial 2's evaluation env pays -100 a step
+RAISE_SEEDS = set(trial_seeds(FAILED_TRIAL, n_seeds=1))
+TRAP_SEEDS = {seed + EVAL_SEED_OFFSET for seed in trial_seeds(PRUNED_TRIAL, n_seeds=1)}
+
+
+class ProbeEnv(gym.Env):
+    """Ten steps of a constant observation; reward 1 for action 1, 0 for action 0 (-100 for either when reset
+    with a seed in ``TRAP_SEEDS``); ``step`` raises when reset with a seed in ``RAISE_SEEDS``."""
+
+    metadata = {"render_modes": ["rgb_array"]}  # SB3's make_vec_env asks for rgb_array
+    observation_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+    action_space = spaces.Discrete(2)
+
+    def __init__(self) -> None:
+        self.t = 0
+        self.trap = self.broken = False
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.trap, self.broken = seed in TRAP_SEEDS, seed in RAISE_SEEDS
+        self.t = 0
+        return np.zeros(1, dtype=np.float32), {}
+
+    def step(self, action):
+        if self.broken:
+            raise RuntimeError("probe env blew up")
+        self.t += 1
+        reward = -100.0 if self.trap else float(action)
+        return np.zeros(1, dtype=np.float32), reward, False, self.t >= 10, {}
+
+
+gym.register("TuneProbe-v0", entry_point=ProbeEnv)
+# 3 evaluations of 64 steps each (the median pruner's warm-up is 3 // 3 = 1 evaluation), 1 episode each
+PROBE = [
+    "--algo", "ppo", "--env", "TuneProbe-v0", "--n-timesteps", "192", "--n-evaluations", "3",
+    "--n-eval-episodes", "1", "--no-progress-bar", "--pruner", "median", "--n-startup-trials", "1",
+    "-p", "n_steps=64", "policy_kwargs=dict(net_arch=[8])", "--device", "cpu",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def probe_study(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("probe")
+    status = main([*PROBE, "--n-trials", "4", "--output", str(folder)])
+    return status, load(folder, "ppo-TuneProbe-v0-default-full").get_trials()
+
+
+def test_a_bad_trial_is_pruned_by_the_median_pruner(probe_study):
+    _, trials = probe_study
+    # trial 0 completes (returns 0..10), trial 1 fails; trial 2 scores -1000 at its 2nd evaluation, below the
+    # median of the 1 complete trial (n_startup_trials 1) at that step: pruned there, after 128 steps
+    assert trials[PRUNED_TRIAL].state == TrialState.PRUNED
+    assert trials[PRUNED_TRIAL].intermediate_values == {0: -1000.0, 1: -1000.0}
+    assert trials[PRUNED_TRIAL].user_attrs["pruned_at_step"] == 128
+
+
+def test_a_trial_that_raises_fails_and_the_study_goes_on(probe_study):
+    status, trials = probe_study
+    assert status == 0
+    assert [trial.state for trial in trials] == [
+        TrialState.COMPLETE, TrialState.FAIL, TrialState.PRUNED, TrialState.COMPLETE,
+    ]  # fmt: skip
+    assert trials[FAILED_TRIAL].user_attrs["fail_reason"] == "RuntimeError: probe env blew up"
+
+
+def test_max_trials_caps_the_whole_study(tmp_path):
+    # 5 trials asked, but the study stops at 2 complete or pruned ones (the probe's trial 1 fails: not counted)
+    assert main([*PROBE, "--n-trials", "5", "--max-trials", "2", "--output", str(tmp_path)]) == 0
+    states = [trial.state for trial in load(tmp_path, "ppo-TuneProbe-v0-default-full").get_trials()]
+    assert states == [TrialState.COMPLETE, TrialState.FAIL, TrialState.PRUNED]
+
+
+def test_a_killed_workers_trial_is_retried(tmp_path):
+    assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
+    study = load(tmp_path, "ppo-TuneProbe-v0-default-full")
+    # a worker that started trial 1 and was killed: its last heartbeat an hour ago (grace: 3 x 60 s)
+    dead = study.ask()
+    study._storage.set_trial_system_attr(dead._trial_id, HEARTBEAT_KEY, [dead._trial_id, 0.0])
+    assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-full").get_trials()
+    # the next worker failed trial 1 and queued it again as trial 2, which it then ran (with trial 1's seeds,
+    # which make the probe env raise: it fails again, but it was retried)
+    assert [trial.state for trial in trials] == [TrialState.COMPLETE, TrialState.FAIL, TrialState.FAIL]
+    assert trials[2].system_attrs["failed_trial"] == 1
+    assert trials[2].user_attrs["seeds"] == trial_seeds(1, n_seeds=1)
+    assert "fail_reason" not in trials[1].user_attrs  # killed, not failed by its own error
+
+
+# --- bad input: exit status 2, one line, nothing written --------------------------------------------------
+
+BAD_INPUTS = {
+    "unknown algo": (["--algo", "sac"], "argument --algo: invalid choice"),
+    "unknown preset": (["--preset", "fast"], "argument --preset: invalid choice"),
+    "unknown env": (["--env", "CartPol-v1"], "unknown environment id 'CartPol-v1'"),
+    "zero trials": (["--n-trials", "0"], "argument --n-trials: expected a positive integer, got '0'"),
+    "bad timeout": (["--timeout", "-5"], "argument --timeout: expected a positive number of seconds"),
+    "bad override": (["-p", "n_epochs=many"], "n_epochs"),
+    "bad enqueue": (["--enqueue", "learning_rate=0.5"], "learning_rate=0.5 is outside learning_rate: 1e-05..0.001"),
+    "unreachable storage": (["--storage", "sqlite:////no/such/folder/x.db"], "cannot open storage sqlite:////no/such/"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
+def test_bad_input(case, tmp_path, capsys):
+    changes, message = BAD_INPUTS[case]
+    argv = [*CARTPOLE, "--n-trials", "2", "--output", str(tmp_path / "out")]
+    for flag in changes[::2] if changes[0].startswith("--") else []:
+        if flag in argv:
+            index = argv.index(flag)
+            del argv[index : index + 2]
+    assert main([*argv, *changes]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("sb3-trust tune: error: ")
+    assert message in lines[0]
+    assert not (tmp_path / "out").exists()
