@@ -19,6 +19,7 @@ import torch as th
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS, DEFAULT_N_TIMESTEPS, VEC_ENVS, evaluate_zip, resolve_run_config, train
+from sb3_trust.tuning.cli import add_tune_arguments, run_tune
 
 PROG = "sb3-trust"
 
@@ -125,7 +126,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     eval_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
     eval_parser.set_defaults(handler=_eval)
+
+    tune_parser = commands.add_parser(
+        "tune",
+        help="search hyperparameters with Optuna, starting from a preset",
+        description=(
+            "Tune hyperparameters with Optuna. The preset is trial 0; trials train through the same code as "
+            "'train'. Writes best.yml (loadable by 'train --config'), trials.csv, plots and the study storage "
+            "into --output; the same command again resumes the study."
+        ),
+    )
+    add_tune_arguments(tune_parser)
+    tune_parser.set_defaults(handler=_tune)
     return parser
+
+
+def _tune(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    return run_tune(args)
 
 
 def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:

@@ -348,3 +348,22 @@ def test_more_bad_input(bad_input_folder, case, capsys):
     assert MORE_BAD_INPUTS[case][1] in lines[0]
     assert not output.exists()
     assert captured.out == ""
+
+
+# --- tune (the tuner itself is tested in test_tuning.py) ---------------------------------------------------
+
+
+def test_tune_is_a_subcommand_of_the_console_script(tmp_path):
+    help_text = sb3_trust("tune", "--help")
+    check_ok(help_text)
+    for option in ["--n-trials", "--storage", "--n-jobs", "--pruner", "--sampler", "--n-seeds", "--n-evaluations"]:
+        assert option in help_text.stdout
+    out = tmp_path / "tune"
+    result = sb3_trust(
+        "tune", "--algo", "ppo", "--env", "CartPole-v1", "--preset", "fast", "--n-trials", "2",
+        "--n-timesteps", "256", "--output", out,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert len(result.stderr.splitlines()) == 1
+    assert "fast" in result.stderr
+    assert not out.exists()
