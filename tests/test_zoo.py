@@ -114,3 +114,21 @@ def test_rl_zoo3_train_with_sb3_trust(run: str, tmp_path: Path) -> None:
     # in-model normalization: rl_zoo3 wrote no VecNormalize statistics
     assert not (run_folder / env_id / "vecnormalize.pkl").exists()
     assert "sb3_trust.zoo" in (run_folder / env_id / "command.txt").read_text()
+
+
+def test_rl_zoo3_optimize_with_sb3_trust_samplers(tmp_path: Path) -> None:
+    # one trial of rl_zoo3's tuner on A2C's CartPole entry (8 envs): 2000 steps, one evaluation of 2 episodes
+    command = [
+        sys.executable, "-m", "sb3_trust.zoo", "--algo", "trust_a2c", "--env", "CartPole-v1",
+        "--conf-file", str(ZOO_CONFIGS / "a2c.yml"), "-optimize", "--n-trials", "1", "-n", "2000",
+        "--n-evaluations", "1", "--eval-episodes", "2", "--seed", "0", "--num-threads", "1", "--no-optim-plots",
+        "-f", str(tmp_path / "logs"),
+    ]  # fmt: skip
+    result = subprocess.run(command, capture_output=True, text=True, env=ENV, cwd=tmp_path, timeout=300, check=False)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    assert "Number of finished trials:  1" in result.stdout
+    # the trial's arguments under their constructor names (the tuner's user attributes): gamma, not one_minus_gamma
+    attributes = result.stdout.split("User Attributes:", 1)[1]
+    assert "gamma:" in attributes
+    assert "one_minus_gamma" not in attributes
+    assert list((tmp_path / "logs" / "trust_a2c").glob("report_CartPole-v1_1-trials-2000-*.csv"))
