@@ -1,6 +1,9 @@
 # sb3-trust A2C hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
 #   sb3-trust train --algo a2c --env Hopper-v5 --config zoo_configs/a2c.yml
-# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip).
+# RL Zoo's own train with sb3-trust's A2C (pip install 'sb3-trust[zoo]'; logs/trust_a2c/Hopper-v5_1/):
+#   python -m sb3_trust.zoo --algo trust_a2c --env Hopper-v5 --conf-file zoo_configs/a2c.yml
+# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip), also
+# under rl_zoo3 (sb3_trust.zoo translates it; rl_zoo3's VecNormalize is not used).
 # Presets are written in PPO's vocabulary; A2C keeps their learning rate, gamma, GAE lambda, entropy and value
 # coefficients and gradient clipping, and drops the rest (sb3_trust.presets.preset_kwargs).
 
@@ -16,7 +19,10 @@ default:
   max_grad_norm: 0.5
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/a2c.yml), adapted: the specification's
-# shared 256-256 ReLU network instead of SB3's 64-64; not yet measured.
+# shared 256-256 ReLU network instead of SB3's 64-64.
+# Measured (one seed, short budget, not converged): 100k steps, seed 0: return 489.4 +/- 15.2
+#   over 10 deterministic episodes; 24 s of training (2026-12, shared 2-core machine):
+#   sb3-trust train --algo a2c --env CartPole-v1 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 CartPole-v1:
   n_envs: 8
   n_timesteps: !!float 5e5
@@ -25,7 +31,10 @@ CartPole-v1:
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/a2c.yml, its Pendulum entry), adapted:
 # Adam instead of `use_rms_prop: True` (sb3-trust's A2C takes the optimizer from policy_kwargs), and the
-# specification's network; not yet measured.
+# specification's network.
+# Measured (one seed, short budget, not converged): 100k steps, seed 0: return -118.8 +/- 71.7
+#   over 10 deterministic episodes; 26 s of training (2026-12, shared 2-core machine):
+#   sb3-trust train --algo a2c --env Pendulum-v1 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Pendulum-v1:
   normalize: true
   n_envs: 8

@@ -1,6 +1,9 @@
 # sb3-trust PPO hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
 #   sb3-trust train --algo ppo --env Hopper-v5 --config zoo_configs/ppo.yml
-# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip).
+# RL Zoo's own train with sb3-trust's PPO (pip install 'sb3-trust[zoo]'; logs/trust_ppo/Hopper-v5_1/):
+#   python -m sb3_trust.zoo --algo trust_ppo --env Hopper-v5 --conf-file zoo_configs/ppo.yml
+# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip), also
+# under rl_zoo3 (sb3_trust.zoo translates it; rl_zoo3's VecNormalize is not used).
 
 # The specification's default preset (sb3_trust.presets "default"); not yet measured.
 default:
@@ -18,7 +21,10 @@ default:
   max_grad_norm: 0.5
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
-# network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64; not yet measured.
+# network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64.
+# Measured (one seed, short budget, not converged): 100k steps, seed 0: return -117.4 +/- 71.8
+#   over 10 deterministic episodes; 201 s of training (2026-12, shared 2-core machine):
+#   sb3-trust train --algo ppo --env Pendulum-v1 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Pendulum-v1:
   n_envs: 4
   n_timesteps: !!float 1e5
@@ -84,7 +90,10 @@ Swimmer-v5:
   <<: *locomotion
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
-# From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs); not yet measured.
+# From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs).
+# Measured (one seed, short budget, not converged): 50k steps, seed 0: return -50.0 +/- 0.0
+#   over 10 deterministic episodes, success rate 0.00; 119 s of training (2026-12, shared 2-core machine):
+#   sb3-trust train --algo ppo --env FetchReach-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 FetchReach-v4: &manipulation
   normalize: true
   n_timesteps: !!float 2e5

@@ -1,6 +1,9 @@
 # sb3-trust TRPO hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
 #   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml
-# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip).
+# RL Zoo's own train with sb3-trust's TRPO (pip install 'sb3-trust[zoo]'; logs/trust_trpo/Hopper-v5_1/):
+#   python -m sb3_trust.zoo --algo trust_trpo --env Hopper-v5 --conf-file zoo_configs/trpo.yml
+# `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip), also
+# under rl_zoo3 (sb3_trust.zoo translates it; rl_zoo3's VecNormalize is not used).
 # Presets are written in PPO's vocabulary; for TRPO their learning rate and batch size are the critic's and
 # their epochs are n_critic_updates (sb3_trust.presets.preset_kwargs).
 
@@ -17,7 +20,10 @@ default:
   ent_coef: 0.01
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
-# network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64; not yet measured.
+# network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64.
+# Measured (one seed, short budget, not converged): 100k steps, seed 0: return 500.0 +/- 0.0
+#   over 10 deterministic episodes; 102 s of training (2026-12, shared 2-core machine):
+#   sb3-trust train --algo trpo --env CartPole-v1 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 CartPole-v1:
   n_envs: 2
   n_timesteps: !!float 1e5
@@ -77,7 +83,10 @@ Swimmer-v5:
   <<: *locomotion
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
-# From the manipulation preset (critic lr 3e-4, gamma 0.99, GAE lambda 0.95, 10 critic epochs); not yet measured.
+# From the manipulation preset (critic lr 3e-4, gamma 0.99, GAE lambda 0.95, 10 critic epochs).
+# Measured (one seed, short budget, not converged): 100k steps, seed 0: return -50.0 +/- 0.0
+#   over 10 deterministic episodes, success rate 0.00; 258 s of training (2026-12, shared 2-core machine):
+#   sb3-trust train --algo trpo --env FetchReach-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 FetchReach-v4: &manipulation
   normalize: true
   n_timesteps: !!float 2e5
