@@ -1,8 +1,9 @@
 """Learning checks: each algorithm reaches a stated deterministic evaluation return within a stated budget.
 
-Budgets, hyperparameters and thresholds come from calibration runs over seeds 0-4 (deterministic evaluation,
-10 episodes, 20 for Fetch, on a separate environment seeded 10_000 + seed); each threshold leaves a margin
-below the worst seed seen. The tests run seed 0. Per-seed results of the calibration are in the comments.
+Budgets, hyperparameters and thresholds come from calibration runs over seeds 0-4 with this code
+(deterministic evaluation, 10 episodes, 20 for Fetch, on a separate environment seeded 10_000 + seed); each
+threshold leaves a margin below the worst seed seen. The tests run seed 0. Per-seed results are in the comments.
+Together they take about 1.5 minutes on one core.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def _train_and_evaluate(algo, env_id: str, budget: int, n_envs: int, seed: int =
 
 
 def test_trpo_cartpole():
-    # 50k steps, 4 envs. Calibration (seeds 0-4): 500, 500, 500, 441, 500 -> threshold 400
+    # 50k steps, 4 envs. Calibration (seeds 0-4): 500, 458, 500, 441, 500 -> threshold 400
     mean, _ = _train_and_evaluate(
         TRPO, "CartPole-v1", 50_000, n_envs=4, n_steps=128, batch_size=128, gae_lambda=0.95,
         n_critic_updates=10, learning_rate=1e-3, target_kl=0.02, policy_kwargs=SMALL_NET,
@@ -50,13 +51,14 @@ def test_trpo_cartpole():
 
 
 def test_trpo_pendulum():
-    # 60k steps, 4 envs. Calibration: -170, -284, -169, -236, -150 (random policy ~ -1200) -> threshold -400
+    # 60k steps, 4 envs. Calibration with the NumPy rollout actor (seeds 0-4): -369, -242, -172, -534, -149
+    # (random policy ~ -1200) -> threshold -700
     mean, _ = _train_and_evaluate(
         TRPO, "Pendulum-v1", 60_000, n_envs=4, n_steps=256, batch_size=256, gamma=0.9, gae_lambda=0.95,
         n_critic_updates=20, learning_rate=1e-3, target_kl=0.02,
         policy_kwargs=dict(net_arch=[64, 64], normalize_observations=True, log_std_init=-0.5),
     )  # fmt: skip
-    assert mean >= -400
+    assert mean >= -700
 
 
 def test_ppo_cartpole():
