@@ -118,9 +118,7 @@ class A2C(TrustOnPolicyAlgorithm):
             supported_action_spaces=(spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary),
         )
         self.normalize_advantage = normalize_advantage
-        self._validate_common(None)
-        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
-            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+        self._validate_common(None, normalize_advantage)
         if _init_setup_model:
             self._setup_model()
 

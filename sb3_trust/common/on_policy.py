@@ -106,7 +106,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
 
     policy: ActorCriticPolicy
 
-    def _validate_common(self, batch_size: int | None) -> None:
+    def _validate_common(self, batch_size: int | None, normalize_advantage: bool) -> None:
         """Checks shared by all three algorithms; run in ``__init__`` before any environment step."""
         check_number("n_steps", self.n_steps, low=1, integer=True)
         check_number("gamma", self.gamma, low=0.0, high=1.0)
@@ -119,6 +119,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                     f"batch_size must be at most n_steps * n_envs = {self.n_steps} * {self.env.num_envs} = "
                     f"{self.n_steps * self.env.num_envs}, got {batch_size}"
                 )
+        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
+            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
 
     # --- collection --------------------------------------------------------------------------------------
 

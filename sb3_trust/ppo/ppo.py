@@ -151,9 +151,7 @@ class PPO(TrustOnPolicyAlgorithm):
         self.target_kl = target_kl
         self.desired_kl = desired_kl
         self.critic_learning_rate = critic_learning_rate
-        self._validate_common(batch_size)
-        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
-            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+        self._validate_common(batch_size, normalize_advantage)
         if _init_setup_model:
             self._setup_model()
 

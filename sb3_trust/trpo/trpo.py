@@ -152,9 +152,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         self.target_kl = target_kl
         self.sub_sampling_factor = sub_sampling_factor
         self.fisher_vector_product = fisher_vector_product
-        self._validate_common(batch_size)
-        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
-            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+        self._validate_common(batch_size, normalize_advantage)
         if _init_setup_model:
             self._setup_model()
 
