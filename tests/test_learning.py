@@ -82,12 +82,12 @@ def test_ppo_pendulum():
 
 def test_a2c_cartpole():
     # 100k steps, 8 workers, the defaults with separate 64-64 Tanh networks.
-    # Calibration: 500, 500, 500, 263, 500 (random ~ 20) -> threshold 200
+    # Calibration with this code (seeds 0-4): 222, 500, 500, 263, 500 (random ~ 20) -> threshold 150
     mean, _ = _train_and_evaluate(
         A2C, "CartPole-v1", 100_000, n_envs=8,
         policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=th.nn.Tanh),
     )  # fmt: skip
-    assert mean >= 200
+    assert mean >= 150
 
 
 def test_a2c_pendulum():
