@@ -30,7 +30,10 @@ class TRPO(TrustOnPolicyAlgorithm):
 
     Paper: https://arxiv.org/abs/1502.05477 (Schulman et al., 2015); practical algorithm as in John Schulman's
     thesis, http://joschu.net/docs/thesis.pdf (sub-sampled Fisher-vector products, p. 40-42).
-    Code: compatible with sb3-contrib's TRPO (same arguments and defaults, and it loads its zips).
+    Code: sb3-contrib's TRPO's argument names and default values, and it loads its zips. One difference of
+    meaning: ``target_kl`` bounds the KL of the joint action distribution (summed over action dimensions, as in
+    the paper), where sb3-contrib averages it over the ``d`` dimensions; ``target_kl = d * theirs`` (and
+    ``cg_damping = d * theirs``) reproduces sb3-contrib's steps.
 
     Each update takes the natural-gradient step of the surrogate objective: the Fisher-vector product of the
     mean KL (damped by ``cg_damping``) is inverted by conjugate gradient, the step is scaled to the largest
@@ -56,7 +59,8 @@ class TRPO(TrustOnPolicyAlgorithm):
     :param rollout_buffer_class: Rollout buffer class to use. If ``None``, it will be automatically selected.
     :param rollout_buffer_kwargs: Keyword arguments to pass to the rollout buffer on creation
     :param normalize_advantage: Whether to normalize the advantages over the rollout
-    :param target_kl: Bound on the mean KL divergence between the policy before and after an update
+    :param target_kl: Bound on the mean over states of the KL divergence between the action distributions before
+        and after an update (the KL summed over action dimensions)
     :param sub_sampling_factor: Use every n-th sample of the rollout for the Fisher-vector products (the
         gradient and the line search use the whole rollout)
     :param ent_coef: Entropy bonus added to the surrogate objective (0: off, as in the paper)
