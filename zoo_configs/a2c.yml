@@ -7,7 +7,8 @@
 # Presets are written in PPO's vocabulary; A2C keeps their learning rate, gamma, GAE lambda, entropy and value
 # coefficients and gradient clipping, and drops the rest (sb3_trust.presets.preset_kwargs).
 
-# The specification's default preset (sb3_trust.presets "default", mapped to A2C); not yet measured.
+# The specification's default preset (sb3_trust.presets "default", mapped to A2C).
+# Not measured: it serves only environments without an entry of their own (every one listed here has one).
 default:
   n_timesteps: !!float 1e6
   policy: MlpPolicy
@@ -20,8 +21,8 @@ default:
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/a2c.yml), adapted: the specification's
 # shared 256-256 ReLU network instead of SB3's 64-64.
-# Measured (one seed, short budget, not converged): 100k steps, seed 0: return 489.4 +/- 15.2
-#   over 10 deterministic episodes; 24 s of training (2026-12, shared 2-core machine):
+# Measured (one seed, short budget; not converged): return 489.4 +/- 15.2 over 10
+#   deterministic episodes after 100k steps, 24 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo a2c --env CartPole-v1 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 CartPole-v1:
   n_envs: 8
@@ -32,8 +33,8 @@ CartPole-v1:
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/a2c.yml, its Pendulum entry), adapted:
 # Adam instead of `use_rms_prop: True` (sb3-trust's A2C takes the optimizer from policy_kwargs), and the
 # specification's network.
-# Measured (one seed, short budget, not converged): 100k steps, seed 0: return -118.8 +/- 71.7
-#   over 10 deterministic episodes; 26 s of training (2026-12, shared 2-core machine):
+# Measured (one seed, short budget; not converged): return -118.8 +/- 71.7 over 10
+#   deterministic episodes after 100k steps, 26 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo a2c --env Pendulum-v1 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Pendulum-v1:
   normalize: true
@@ -53,7 +54,10 @@ Pendulum-v1:
 
 # === MuJoCo locomotion ===
 # From the locomotion preset (lr 1e-4, gamma 0.995, GAE lambda 0.97), with in-model normalization and
-# 8 environments per update (A2C's rollouts are 5 steps); not yet measured.
+# 8 environments per update (A2C's rollouts are 5 steps).
+# Measured (one seed, short budget; not converged): return -19.9 +/- 0.8 over 10
+#   deterministic episodes after 100k steps, 22 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env HalfCheetah-v5 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 HalfCheetah-v5: &locomotion
   normalize: true
   n_envs: 8
@@ -63,11 +67,17 @@ HalfCheetah-v5: &locomotion
   gamma: 0.995
   gae_lambda: 0.97
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 141.7 +/- 5.5 over 10
+#   deterministic episodes after 100k steps, 24 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env Hopper-v5 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Hopper-v5:
   <<: *locomotion
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 31.8 +/- 3.0 over 10
+#   deterministic episodes after 100k steps, 24 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env Walker2d-v5 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Walker2d-v5:
   <<: *locomotion
 
@@ -85,7 +95,10 @@ Swimmer-v5:
   <<: *locomotion
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
-# From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95); not yet measured.
+# From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95).
+# Measured (one seed, short budget; not converged): return -49.9 +/- 0.3 over 10
+#   deterministic episodes, success rate 0.00 after 100k steps, 231 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env FetchReach-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 FetchReach-v4: &manipulation
   normalize: true
   n_envs: 8
@@ -95,7 +108,10 @@ FetchReach-v4: &manipulation
   gamma: 0.99
   gae_lambda: 0.95
 
-# From the manipulation preset; not yet measured.
+# From the manipulation preset.
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -7.7 +/- 2.6 over 10
+#   deterministic episodes, success rate 0.00 after 50k steps, 67 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env FetchReachDense-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 50000
 FetchReachDense-v4:
   <<: *manipulation
 

@@ -5,7 +5,8 @@
 # `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip), also
 # under rl_zoo3 (sb3_trust.zoo translates it; rl_zoo3's VecNormalize is not used).
 
-# The specification's default preset (sb3_trust.presets "default"); not yet measured.
+# The specification's default preset (sb3_trust.presets "default").
+# Not measured: it serves only environments without an entry of their own (every one listed here has one).
 default:
   n_timesteps: !!float 1e6
   policy: MlpPolicy
@@ -22,8 +23,8 @@ default:
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
 # network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64.
-# Measured (one seed, short budget, not converged): 100k steps, seed 0: return -117.4 +/- 71.8
-#   over 10 deterministic episodes; 201 s of training (2026-12, shared 2-core machine):
+# Measured (one seed, short budget; not converged): return -117.4 +/- 71.8 over 10
+#   deterministic episodes after 100k steps, 201 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env Pendulum-v1 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Pendulum-v1:
   n_envs: 4
@@ -91,8 +92,8 @@ Swimmer-v5:
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs).
-# Measured (one seed, short budget, not converged): 50k steps, seed 0: return -50.0 +/- 0.0
-#   over 10 deterministic episodes, success rate 0.00; 119 s of training (2026-12, shared 2-core machine):
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -50.0 +/- 0.0 over 10
+#   deterministic episodes, success rate 0.00 after 50k steps, 119 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env FetchReach-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 FetchReach-v4: &manipulation
   normalize: true
@@ -104,7 +105,10 @@ FetchReach-v4: &manipulation
   clip_range: 0.2
   n_epochs: 10
 
-# From the manipulation preset; not yet measured.
+# From the manipulation preset.
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -0.6 +/- 0.3 over 10
+#   deterministic episodes, success rate 1.00 after 50k steps, 135 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env FetchReachDense-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 FetchReachDense-v4:
   <<: *manipulation
 

@@ -7,7 +7,8 @@
 # Presets are written in PPO's vocabulary; for TRPO their learning rate and batch size are the critic's and
 # their epochs are n_critic_updates (sb3_trust.presets.preset_kwargs).
 
-# The specification's default preset (sb3_trust.presets "default", mapped to TRPO); not yet measured.
+# The specification's default preset (sb3_trust.presets "default", mapped to TRPO).
+# Not measured: it serves only environments without an entry of their own (every one listed here has one).
 default:
   n_timesteps: !!float 1e6
   policy: MlpPolicy
@@ -21,8 +22,8 @@ default:
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
 # network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64.
-# Measured (one seed, short budget, not converged): 100k steps, seed 0: return 500.0 +/- 0.0
-#   over 10 deterministic episodes; 102 s of training (2026-12, shared 2-core machine):
+# Measured (one seed, short budget; not converged): return 500.0 +/- 0.0 over 10
+#   deterministic episodes after 100k steps, 102 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env CartPole-v1 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 CartPole-v1:
   n_envs: 2
@@ -51,7 +52,10 @@ Pendulum-v1:
 
 # === MuJoCo locomotion ===
 # From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
-# normalization; not yet measured.
+# normalization.
+# Measured (one seed, short budget; not converged): return -101.8 +/- 1.9 over 10
+#   deterministic episodes after 100k steps, 48 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env HalfCheetah-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 HalfCheetah-v5: &locomotion
   normalize: true
   n_timesteps: !!float 1e6
@@ -61,11 +65,17 @@ HalfCheetah-v5: &locomotion
   gae_lambda: 0.97
   n_critic_updates: 15
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 968.6 +/- 27.8 over 10
+#   deterministic episodes after 100k steps, 52 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 Hopper-v5:
   <<: *locomotion
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 263.5 +/- 3.3 over 10
+#   deterministic episodes after 100k steps, 54 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env Walker2d-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 Walker2d-v5:
   <<: *locomotion
 
@@ -84,8 +94,8 @@ Swimmer-v5:
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (critic lr 3e-4, gamma 0.99, GAE lambda 0.95, 10 critic epochs).
-# Measured (one seed, short budget, not converged): 100k steps, seed 0: return -50.0 +/- 0.0
-#   over 10 deterministic episodes, success rate 0.00; 258 s of training (2026-12, shared 2-core machine):
+# Measured (one seed, short budget; not converged): return -50.0 +/- 0.0 over 10
+#   deterministic episodes, success rate 0.00 after 100k steps, 258 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchReach-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 FetchReach-v4: &manipulation
   normalize: true
@@ -96,7 +106,10 @@ FetchReach-v4: &manipulation
   gae_lambda: 0.95
   n_critic_updates: 10
 
-# From the manipulation preset; not yet measured.
+# From the manipulation preset.
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -0.6 +/- 0.3 over 10
+#   deterministic episodes, success rate 1.00 after 50k steps, 151 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env FetchReachDense-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
 FetchReachDense-v4:
   <<: *manipulation
 
