@@ -134,3 +134,12 @@ def test_numpy_actor_declines_structures_it_does_not_cover():
     silu = PPO("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(activation_fn=th.nn.SiLU))
     assert silu.policy.numpy_actor() is None
     silu.learn(64)  # and the torch path takes over
+
+
+def test_set_training_mode_reaches_every_submodule():
+    policy = PPO("MlpPolicy", "Pendulum-v1").policy
+    policy.set_training_mode(False)
+    assert not any(module.training for module in policy.modules())
+    policy.set_training_mode(False)  # already set: nothing to walk
+    policy.set_training_mode(True)
+    assert all(module.training for module in policy.modules())

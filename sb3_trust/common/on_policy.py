@@ -68,8 +68,26 @@ def _flat_obs(observations: np.ndarray | dict[str, np.ndarray], device: th.devic
     return th.as_tensor(observations.reshape(-1, *observations.shape[2:]), device=device)
 
 
-def _obs_rows(obs: TensorObs, start: int, stop: int) -> TensorObs:
-    return {k: v[start:stop] for k, v in obs.items()} if isinstance(obs, dict) else obs[start:stop]
+def _rows_to_evaluate(
+    rollout_obs: np.ndarray | dict[str, np.ndarray], last_obs: Any, final_obs: list[Any]
+) -> np.ndarray | dict[str, np.ndarray]:
+    """The rollout's observations flattened to rows, then ``last_obs`` (one row per env), then ``final_obs``."""
+
+    def rows(rollout: np.ndarray, last: np.ndarray, finals: list[np.ndarray]) -> np.ndarray:
+        shape = rollout.shape[2:]
+        parts = [rollout.reshape(-1, *shape), np.reshape(last, (-1, *shape))]
+        parts += [np.reshape(f, (1, *shape)) for f in finals]
+        return np.concatenate(parts).astype(rollout.dtype, copy=False)
+
+    if isinstance(rollout_obs, dict):
+        return {k: rows(v, last_obs[k], [f[k] for f in final_obs]) for k, v in rollout_obs.items()}
+    return rows(rollout_obs, last_obs, final_obs)
+
+
+def _flat_obs_rows(obs: np.ndarray | dict[str, np.ndarray], start: int, stop: int, device: th.device) -> TensorObs:
+    if isinstance(obs, dict):
+        return {k: th.as_tensor(v[start:stop], device=device) for k, v in obs.items()}
+    return th.as_tensor(obs[start:stop], device=device)
 
 
 def _stack_obs(observations: list[Any]) -> np.ndarray | dict[str, np.ndarray]:
@@ -214,29 +232,30 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             if policy.reward_scaler is not None:
                 buffer.rewards[:] = self._scale_rewards(policy, buffer.rewards, buffer.episode_starts, last_dones)
 
-        obs = _flat_obs(buffer.observations, self.device)
-        actions = self._actions_tensor(buffer.actions.reshape(-1, *buffer.actions.shape[2:]))
+        # One batched pass over every observation whose value is needed: the rollout's (values and
+        # log-probabilities), then the last observation of each environment and the final observations of
+        # time-limit truncations (values only; their actions are placeholders and their log-probabilities unused).
+        n_rows, n_envs = buffer.buffer_size * buffer.n_envs, buffer.n_envs
+        obs = _rows_to_evaluate(buffer.observations, last_obs, [o for _, _, o in truncated_final_obs])
+        flat_actions = buffer.actions.reshape(n_rows, *buffer.actions.shape[2:])
+        padding = np.zeros((n_envs + len(truncated_final_obs), *flat_actions.shape[1:]), dtype=flat_actions.dtype)
+        actions = self._actions_tensor(np.concatenate([flat_actions, padding]))
         values = th.empty(len(actions))
         log_probs = th.empty(len(actions))
         with th.no_grad():
             for start in range(0, len(actions), _EVAL_CHUNK):
                 stop = start + _EVAL_CHUNK
-                chunk_values, chunk_log_prob, _ = policy.evaluate_actions(
-                    _obs_rows(obs, start, stop),
-                    actions[start:stop],
-                )
+                chunk_obs = _flat_obs_rows(obs, start, stop, self.device)
+                chunk_values, chunk_log_prob, _ = policy.evaluate_actions(chunk_obs, actions[start:stop])
                 values[start:stop] = chunk_values.flatten().cpu()
                 log_probs[start:stop] = chunk_log_prob.cpu()
-            buffer.values[:] = values.numpy().reshape(buffer.values.shape)
-            buffer.log_probs[:] = log_probs.numpy().reshape(buffer.log_probs.shape)
-
-            # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
-            if truncated_final_obs:
-                final_obs, _ = policy.obs_to_tensor(_stack_obs([o for _, _, o in truncated_final_obs]))
-                final_values = policy.predict_values(final_obs).flatten().cpu().numpy()
-                for (step, idx, _), value in zip(truncated_final_obs, final_values, strict=True):
-                    buffer.rewards[step, idx] += self.gamma * value
-            last_values = policy.predict_values(obs_as_tensor(last_obs, self.device)).flatten().cpu().numpy()
+        values_np = values.numpy()
+        buffer.values[:] = values_np[:n_rows].reshape(buffer.values.shape)
+        buffer.log_probs[:] = log_probs.numpy()[:n_rows].reshape(buffer.log_probs.shape)
+        last_values = values_np[n_rows : n_rows + n_envs]
+        # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
+        for (step, idx, _), value in zip(truncated_final_obs, values_np[n_rows + n_envs :], strict=True):
+            buffer.rewards[step, idx] += self.gamma * value
 
         buffer.advantages[:], buffer.returns[:] = compute_gae(
             buffer.rewards,
