@@ -32,6 +32,7 @@ The model is saved by rl_zoo3 as ``<log folder>/<algo>/<env>_<run>/<env>.zip`` a
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -133,6 +134,8 @@ def _pre_parser() -> argparse.ArgumentParser:
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--env", default="CartPole-v1")
     parser.add_argument("-conf", "--conf-file", default=None)
+    # imported here too: they may register the environment (rl_zoo3 imports them after this module has run)
+    parser.add_argument("--gym-packages", nargs="+", default=[])
     return parser
 
 
@@ -146,6 +149,8 @@ def zoo_argv(argv: Sequence[str], folder: Path) -> list[str]:
     if known.algo not in ZOO_ALGOS or "-h" in rest or "--help" in rest:
         return list(argv)
     algo = ZOO_ALGOS[known.algo]
+    for package in known.gym_packages:
+        importlib.import_module(package)
     check_env_id(known.env)
     conf_file = known.conf_file
     if conf_file is None:
@@ -156,7 +161,8 @@ def zoo_argv(argv: Sequence[str], folder: Path) -> list[str]:
     translated = folder / f"{algo}.yml"
     header = f"{known.env} entry of {conf_file}, translated for rl_zoo3 by sb3_trust.zoo"
     translated.write_text(zoo_yaml({known.env: entry}, header=header))
-    return ["--algo", known.algo, "--env", known.env, "--conf-file", str(translated), *rest]
+    packages = ["--gym-packages", *known.gym_packages] if known.gym_packages else []
+    return ["--algo", known.algo, "--env", known.env, "--conf-file", str(translated), *packages, *rest]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -181,7 +187,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-__all__ = ["ZOO_ALGOS", "convert_parameters", "main", "register", "sample_hyperparameters", "translate_entry"]
+__all__ = [
+    "ZOO_ALGOS",
+    "convert_parameters",
+    "main",
+    "register",
+    "sample_hyperparameters",
+    "translate_entry",
+    "zoo_argv",
+]
 
 
 if __name__ == "__main__":

@@ -21,8 +21,8 @@ from sb3_contrib import TRPO as ContribTRPO
 from stable_baselines3 import PPO as SB3PPO
 
 from sb3_trust import A2C, PPO, TRPO
-from sb3_trust.config import BadInput, parse_policy_kwargs
-from sb3_trust.zoo import ZOO_ALGOS, main, register, translate_entry
+from sb3_trust.config import BadInput, load_zoo_file, parse_policy_kwargs
+from sb3_trust.zoo import ZOO_ALGOS, main, register, translate_entry, zoo_argv
 
 ROOT = Path(__file__).resolve().parent.parent
 ZOO_CONFIGS = ROOT / "zoo_configs"
@@ -74,6 +74,18 @@ def test_translate_rejects_schedules_rl_zoo3_cannot_read(tmp_path: Path) -> None
     config.write_text("default:\n  critic_learning_rate: lin_1e-3\n")
     with pytest.raises(BadInput, match="critic_learning_rate"):
         translate_entry(config, algo="ppo", env_id="CartPole-v1")
+
+
+def test_zoo_argv_translates_only_trust_algorithms(tmp_path: Path) -> None:
+    argv = ["--algo", "trust_ppo", "--env", "CartPole-v1", "--gym-packages", "json", "-n", "10"]
+    # no --conf-file: the repository's zoo_configs/ppo.yml, translated into tmp_path; the rest passes on
+    assert zoo_argv(argv, tmp_path) == [
+        "--algo", "trust_ppo", "--env", "CartPole-v1", "--conf-file", str(tmp_path / "ppo.yml"),
+        "--gym-packages", "json", "-n", "10",
+    ]  # fmt: skip
+    assert list(load_zoo_file(tmp_path / "ppo.yml")) == ["CartPole-v1"]
+    # the zoo's own algorithms get rl_zoo3's behaviour, untouched
+    assert zoo_argv(["--algo", "ppo", "--env", "CartPole-v1"], tmp_path) == ["--algo", "ppo", "--env", "CartPole-v1"]
 
 
 def test_bad_entry_is_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
