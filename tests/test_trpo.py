@@ -276,3 +276,39 @@ def test_loads_sb3_contrib_zip_and_predicts_the_same(tmp_path):
     # the critic's Adam moments came across: the optimizer holds state for every critic parameter
     assert len(loaded.policy.optimizer.state) == len(loaded.critic_params)
     loaded.learn(256, reset_num_timesteps=False)
+
+
+def test_update_equals_sb3_contrib_with_kl_and_damping_scaled_by_action_dimension():
+    # sb3-contrib averages the KL over the d action dimensions; ours sums it (the joint distribution's KL), so
+    # its Fisher matrix is d times ours' and target_kl = d * theirs, cg_damping = d * theirs give the very same
+    # natural-gradient step. Same weights, same rollout, one update each: the actors must agree.
+    d = 6  # HalfCheetah-v5
+    net = dict(net_arch=dict(pi=[32, 32], vf=[32, 32]))
+    reference = sb3_contrib.TRPO("MlpPolicy", "HalfCheetah-v5", seed=0, n_steps=512, batch_size=128, policy_kwargs=net)
+    ours = TRPO(
+        "MlpPolicy", "HalfCheetah-v5", seed=0, n_steps=512, batch_size=128, policy_kwargs=net,
+        target_kl=d * reference.target_kl, cg_damping=d * reference.cg_damping,
+    )  # fmt: skip
+    ours.policy.load_state_dict(reference.policy.state_dict())
+    reference_train, reference.train = reference.train, lambda: None
+    reference.learn(512)  # one rollout, collected by sb3-contrib, not trained on yet
+    for name in [
+        "observations",
+        "actions",
+        "rewards",
+        "episode_starts",
+        "values",
+        "log_probs",
+        "advantages",
+        "returns",
+    ]:
+        setattr(ours.rollout_buffer, name, getattr(reference.rollout_buffer, name).copy())
+    ours.set_logger(reference.logger)
+    before = [p.detach().clone() for p in ours.actor_params]
+    reference_train()
+    ours.train()
+    by_name = dict(reference.policy.named_parameters())
+    for name, param in ours.policy.named_parameters():
+        if any(param is p for p in ours.actor_params):
+            th.testing.assert_close(param, by_name[name], rtol=1e-4, atol=1e-6)
+    assert any(not th.equal(b, p) for b, p in zip(before, ours.actor_params, strict=True))  # a step was taken
