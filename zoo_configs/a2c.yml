@@ -81,7 +81,10 @@ Hopper-v5:
 Walker2d-v5:
   <<: *locomotion
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 695.7 +/- 34.6 over 10
+#   deterministic episodes after 100k steps, 49 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env Ant-v5 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Ant-v5:
   <<: *locomotion
 
@@ -90,7 +93,10 @@ Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 9.8 +/- 6.1 over 10
+#   deterministic episodes after 100k steps, 21 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env Swimmer-v5 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Swimmer-v5:
   <<: *locomotion
 
@@ -115,7 +121,10 @@ FetchReach-v4: &manipulation
 FetchReachDense-v4:
   <<: *manipulation
 
-# From the manipulation preset, with a longer budget (pushing is much harder than reaching); not yet measured.
+# From the manipulation preset, with a longer budget (pushing is much harder than reaching).
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
+#   deterministic episodes, success rate 0.10 after 50k steps, 77 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env FetchPush-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 50000
 FetchPush-v4:
   <<: *manipulation
   n_timesteps: !!float 2e6

@@ -58,7 +58,10 @@ CartPole-v1:
 
 # === MuJoCo locomotion ===
 # From the locomotion preset (lr 1e-4, gamma 0.995, GAE lambda 0.97, clip 0.2, 15 epochs), with in-model
-# normalization; not yet measured.
+# normalization.
+# Measured (one seed, short budget; not converged): return 194.6 +/- 533.8 over 10
+#   deterministic episodes after 100k steps, 83 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env HalfCheetah-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 HalfCheetah-v5: &locomotion
   normalize: true
   n_timesteps: !!float 1e6
@@ -69,15 +72,24 @@ HalfCheetah-v5: &locomotion
   clip_range: 0.2
   n_epochs: 15
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 2611.5 +/- 4.8 over 10
+#   deterministic episodes after 100k steps, 86 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env Hopper-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Hopper-v5:
   <<: *locomotion
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 439.6 +/- 2.9 over 10
+#   deterministic episodes after 100k steps, 84 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env Walker2d-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Walker2d-v5:
   <<: *locomotion
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return -1.4 +/- 10.4 over 10
+#   deterministic episodes after 100k steps, 120 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env Ant-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Ant-v5:
   <<: *locomotion
 
@@ -86,7 +98,10 @@ Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 1e7
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 43.6 +/- 1.6 over 10
+#   deterministic episodes after 100k steps, 85 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env Swimmer-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Swimmer-v5:
   <<: *locomotion
 
@@ -112,7 +127,10 @@ FetchReach-v4: &manipulation
 FetchReachDense-v4:
   <<: *manipulation
 
-# From the manipulation preset, with a longer budget (pushing is much harder than reaching); not yet measured.
+# From the manipulation preset, with a longer budget (pushing is much harder than reaching).
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
+#   deterministic episodes, success rate 0.10 after 50k steps, 127 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env FetchPush-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 FetchPush-v4:
   <<: *manipulation
   n_timesteps: !!float 2e6

@@ -79,7 +79,10 @@ Hopper-v5:
 Walker2d-v5:
   <<: *locomotion
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 154.9 +/- 181.1 over 10
+#   deterministic episodes after 100k steps, 84 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env Ant-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 Ant-v5:
   <<: *locomotion
 
@@ -88,7 +91,10 @@ Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
 
-# From the locomotion preset; not yet measured.
+# From the locomotion preset.
+# Measured (one seed, short budget; not converged): return 40.3 +/- 1.1 over 10
+#   deterministic episodes after 100k steps, 48 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env Swimmer-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 Swimmer-v5:
   <<: *locomotion
 
@@ -113,7 +119,10 @@ FetchReach-v4: &manipulation
 FetchReachDense-v4:
   <<: *manipulation
 
-# From the manipulation preset, with a longer budget (pushing is much harder than reaching); not yet measured.
+# From the manipulation preset, with a longer budget (pushing is much harder than reaching).
+# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
+#   deterministic episodes, success rate 0.10 after 50k steps, 124 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env FetchPush-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
 FetchPush-v4:
   <<: *manipulation
   n_timesteps: !!float 2e6
