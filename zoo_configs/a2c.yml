@@ -88,7 +88,10 @@ Walker2d-v5:
 Ant-v5:
   <<: *locomotion
 
-# From the locomotion preset, with a longer budget for Humanoid; not yet measured.
+# From the locomotion preset, with a longer budget for Humanoid.
+# Measured (one seed, short budget; not converged): return 257.3 +/- 12.6 over 10
+#   deterministic episodes after 100k steps, 73 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env Humanoid-v5 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
@@ -125,6 +128,8 @@ FetchReachDense-v4:
 # Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
 #   deterministic episodes, success rate 0.10 after 50k steps, 77 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo a2c --env FetchPush-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 50000
+#   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
+#   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
   <<: *manipulation
   n_timesteps: !!float 2e6

@@ -23,7 +23,7 @@ default:
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
 # network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64.
-# Measured (one seed, short budget; not converged): return -117.4 +/- 71.8 over 10
+# Measured (one seed, the entry's own budget): return -117.4 +/- 71.8 over 10
 #   deterministic episodes after 100k steps, 201 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env Pendulum-v1 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Pendulum-v1:
@@ -41,8 +41,10 @@ Pendulum-v1:
   sde_sample_freq: 4
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml), adapted: the specification's
-# network instead of SB3's 64-64. One seed so far: 500.0 +/- 0.0 over 10 deterministic episodes (the maximum),
-#   sb3-trust train --algo ppo --env CartPole-v1 --config zoo_configs/ppo.yml --seed 0
+# network instead of SB3's 64-64.
+# Measured (one seed, the entry's own budget): return 500.0 +/- 0.0 over 10
+#   deterministic episodes (the maximum) after 100k steps, 46 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env CartPole-v1 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 CartPole-v1:
   n_envs: 8
   n_timesteps: !!float 1e5
@@ -93,7 +95,10 @@ Walker2d-v5:
 Ant-v5:
   <<: *locomotion
 
-# From the locomotion preset, with RL Zoo's longer budget for Humanoid; not yet measured.
+# From the locomotion preset, with RL Zoo's longer budget for Humanoid.
+# Measured (one seed, short budget; not converged): return 398.7 +/- 53.7 over 10
+#   deterministic episodes after 100k steps, 168 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env Humanoid-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 1e7
@@ -131,6 +136,8 @@ FetchReachDense-v4:
 # Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
 #   deterministic episodes, success rate 0.10 after 50k steps, 127 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env FetchPush-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
+#   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
+#   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
   <<: *manipulation
   n_timesteps: !!float 2e6

@@ -22,8 +22,8 @@ default:
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
 # network (separate 256-256 Tanh actor and critic) instead of SB3's 64-64.
-# Measured (one seed, short budget; not converged): return 500.0 +/- 0.0 over 10
-#   deterministic episodes after 100k steps, 102 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, the entry's own budget): return 500.0 +/- 0.0 over 10
+#   deterministic episodes (the maximum) after 100k steps, 102 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env CartPole-v1 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 CartPole-v1:
   n_envs: 2
@@ -38,8 +38,10 @@ CartPole-v1:
   n_critic_updates: 20
 
 # RL Zoo's published hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml), adapted: the specification's
-# network instead of SB3's 64-64. One seed so far: -119 +/- 72 over 10 deterministic episodes,
-#   sb3-trust train --algo trpo --env Pendulum-v1 --config zoo_configs/trpo.yml --seed 0
+# network instead of SB3's 64-64.
+# Measured (one seed, the entry's own budget): return -119.0 +/- 72.2 over 10
+#   deterministic episodes after 100k steps, 63 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env Pendulum-v1 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 Pendulum-v1:
   n_envs: 2
   n_timesteps: !!float 1e5
@@ -86,7 +88,10 @@ Walker2d-v5:
 Ant-v5:
   <<: *locomotion
 
-# From the locomotion preset, with RL Zoo's longer budget for Humanoid; not yet measured.
+# From the locomotion preset, with RL Zoo's longer budget for Humanoid.
+# Measured (one seed, short budget; not converged): return 305.8 +/- 12.3 over 10
+#   deterministic episodes after 100k steps, 106 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo trpo --env Humanoid-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
@@ -123,6 +128,8 @@ FetchReachDense-v4:
 # Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
 #   deterministic episodes, success rate 0.10 after 50k steps, 124 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchPush-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
+#   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
+#   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
   <<: *manipulation
   n_timesteps: !!float 2e6
