@@ -137,16 +137,16 @@ def kl_dimensions(action_space: Any) -> int:
     return 1
 
 
-def trpo_kl_settings(trpo_kl: str, d: int) -> dict[str, dict[str, float]]:
-    """``target_kl`` (and ``cg_damping``) of each side for --trpo-kl."""
+def trpo_kl_settings(trpo_kl: str, d: int) -> dict[str, dict[str, Any]]:
+    """``target_kl``, ``cg_damping`` (and sb3-trust's ``kl_action_reduction``) of each side for --trpo-kl."""
     damping = trpo_defaults()["cg_damping"]
-    reference = {"target_kl": BASE_TARGET_KL, "cg_damping": damping}
+    reference: dict[str, Any] = {"target_kl": BASE_TARGET_KL, "cg_damping": damping}
     if trpo_kl == "same":
-        ours = dict(reference)
+        ours: dict[str, Any] = {**reference, "kl_action_reduction": "mean"}
     elif trpo_kl == "matched":
-        ours = {"target_kl": BASE_TARGET_KL * d, "cg_damping": damping}
+        ours = {"target_kl": BASE_TARGET_KL * d, "cg_damping": damping, "kl_action_reduction": "sum"}
     else:  # exact
-        ours = {"target_kl": BASE_TARGET_KL * d, "cg_damping": damping * d}
+        ours = {"target_kl": BASE_TARGET_KL * d, "cg_damping": damping * d, "kl_action_reduction": "sum"}
     return {"ours": ours, "reference": reference}
 
 
@@ -174,6 +174,7 @@ def build_model(spec: RunSpec) -> tuple[Any, Any, Any]:
             eval_env = VecNormalize(eval_env, training=False, norm_obs=True, norm_reward=False)
     common: dict[str, Any] = dict(seed=spec.seed, device="cpu", verbose=0)
 
+    model: Any
     if spec.algo == "ppo":
         if ours:
             model = sb3_trust.PPO(policy, env, policy_kwargs=policy_kwargs or None, **common)
@@ -551,8 +552,8 @@ def settings_lines(args: argparse.Namespace) -> list[str]:
             lines.append(
                 f"  - {env_id} (d={d}): sb3-contrib target_kl={kl['reference']['target_kl']:g} on the KL averaged "
                 f"over action dimensions, cg_damping={kl['reference']['cg_damping']:g}; sb3-trust "
-                f"target_kl={kl['ours']['target_kl']:g} on the KL summed over them, "
-                f"cg_damping={kl['ours']['cg_damping']:g}"
+                f"target_kl={kl['ours']['target_kl']:g} on the KL {kl['ours']['kl_action_reduction']}med over "
+                f"them, cg_damping={kl['ours']['cg_damping']:g}"
             )
     return lines
 
@@ -580,14 +581,13 @@ algorithms (identical hyperparameters and network on both sides):
   when the env reports info["is_success"]), "MlpPolicy" otherwise.
 
 TRPO's trust region (--trpo-kl):
-  sb3-trust bounds the mean over the batch of the KL summed over action dimensions (the joint distribution's
-  KL); sb3-contrib bounds the mean over batch and action dimensions. At equal target_kl, sb3-contrib's
-  trust region is therefore d times larger (d: the action dimension; 6 on HalfCheetah and Walker2d, 3 on
-  Hopper, 4 on FetchReach).
-  same     target_kl={BASE_TARGET_KL} on both (different constraints, as a user would get with default arguments)
-  matched  target_kl={BASE_TARGET_KL}*d for sb3-trust, {BASE_TARGET_KL} for sb3-contrib: the same constraint on
-           the KL; the same cg_damping on both, which relative to sb3-trust's d-times-larger Fisher matrix
-           is d times weaker, so the step directions still differ slightly
+  sb3-contrib bounds the KL averaged over batch and action dimensions, as sb3-trust does by default
+  (kl_action_reduction="mean"); with kl_action_reduction="sum" sb3-trust bounds the joint distribution's KL,
+  d times larger (d: the action dimension; 6 on HalfCheetah and Walker2d, 3 on Hopper, 4 on FetchReach).
+  same     default arguments on both (target_kl={BASE_TARGET_KL}, the same constraint): the same update
+  matched  sb3-trust with kl_action_reduction="sum" and target_kl={BASE_TARGET_KL}*d: the same constraint on the KL;
+           the same cg_damping on both, which relative to the d-times-larger Fisher matrix is d times weaker,
+           so the step directions differ
   exact    as matched, and cg_damping*d for sb3-trust: the same update as sb3-contrib's, up to rounding
   The values used are printed per environment and stored in the CSV.
 
@@ -642,7 +642,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--trpo-kl",
         choices=["same", "matched", "exact"],
-        default="matched",
+        default="same",
         help="how TRPO's target_kl (and cg_damping) is set on each side; see 'TRPO's trust region' below",
     )
     parser.add_argument(

@@ -51,7 +51,7 @@ class _Distribution(nn.Module):
         return self.policy.get_distribution(obs)
 
 
-def _explicit_fisher(policy, actor_params, obs) -> th.Tensor:
+def _explicit_fisher(policy, actor_params, obs, reduction: str = "sum") -> th.Tensor:
     """Hessian of theta -> mean KL(pi_old || pi_theta) at theta_old, built entry by entry by autograd."""
     old = detached_distribution(policy, obs)
     names = {id(p): n for n, p in policy.named_parameters()}
@@ -60,27 +60,28 @@ def _explicit_fisher(policy, actor_params, obs) -> th.Tensor:
 
     def kl_of(theta: th.Tensor) -> th.Tensor:
         values = unflatten_like(theta, actor_params)
-        return mean_kl(old, functional_call(module, dict(zip(keys, values, strict=True)), (obs,)))
+        return mean_kl(old, functional_call(module, dict(zip(keys, values, strict=True)), (obs,)), reduction)
 
     theta0 = parameters_to_vector(actor_params).detach()
     return th.autograd.functional.hessian(kl_of, theta0)
 
 
 @pytest.mark.usefixtures("_keep_float64")
+@pytest.mark.parametrize("reduction", ["sum", "mean"])
 @pytest.mark.parametrize("kind", list(ACTION_SPACES))
-def test_fisher_vector_products_equal_explicit_fisher(kind: str):
+def test_fisher_vector_products_equal_explicit_fisher(kind: str, reduction: str):
     action_space, use_sde = ACTION_SPACES[kind]
     policy = _tiny_policy(action_space, use_sde)
     actor_params, _ = split_actor_critic_parameters(policy)
     obs = th.rand(7, 3, dtype=th.float64) * 2 - 1
-    fisher = _explicit_fisher(policy, actor_params, obs)
+    fisher = _explicit_fisher(policy, actor_params, obs, reduction)
     assert fisher.abs().max() > 1e-3  # a Fisher worth comparing against
     v = th.randn(fisher.shape[0], dtype=th.float64)
     damping = 0.1
     expected = fisher @ v + damping * v
-    analytic, used = make_fisher_vector_product(policy, actor_params, obs, damping, "analytic")
+    analytic, used = make_fisher_vector_product(policy, actor_params, obs, damping, "analytic", reduction)
     assert used == "analytic"
-    double_backprop, used = make_fisher_vector_product(policy, actor_params, obs, damping, "double_backprop")
+    double_backprop, used = make_fisher_vector_product(policy, actor_params, obs, damping, "double_backprop", reduction)
     assert used == "double_backprop"
     th.testing.assert_close(analytic(v), expected, rtol=1e-9, atol=1e-10)
     th.testing.assert_close(double_backprop(v), expected, rtol=1e-9, atol=1e-10)

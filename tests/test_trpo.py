@@ -39,7 +39,7 @@ class _KLRecorder(TRPO):
         actor_before = parameters_to_vector(self.actor_params).detach().clone()
         super().train()
         with th.no_grad():
-            kl = mean_kl(before, self.policy.get_distribution(obs)).item()
+            kl = mean_kl(before, self.policy.get_distribution(obs), self.kl_action_reduction).item()
         moved = not th.equal(actor_before, parameters_to_vector(self.actor_params))
         self.measured.append((kl, moved, self.logger.name_to_value["train/kl_divergence"]))
 
@@ -63,7 +63,7 @@ def test_accepted_updates_stay_within_target_kl(env_id: str):
 def test_rejected_line_search_restores_actor_bit_identical(monkeypatch):
     model = TRPO("MlpPolicy", "Pendulum-v1", seed=0, **SMALL)
     # every candidate step "exceeds" the trust region, so all line-search steps are rejected
-    monkeypatch.setattr("sb3_trust.trpo.trpo.mean_kl", lambda old, new: th.tensor(float("inf")))
+    monkeypatch.setattr("sb3_trust.trpo.trpo.mean_kl", lambda old, new, reduction: th.tensor(float("inf")))
     actor_before = [p.detach().clone() for p in model.actor_params]
     critic_before = parameters_to_vector(model.critic_params).detach().clone()
     model.learn(256)  # one rollout, one update
@@ -214,6 +214,7 @@ def test_is_an_sb3_on_policy_algorithm():
         (dict(n_critic_updates=-1), "n_critic_updates"),
         (dict(sub_sampling_factor=0), "sub_sampling_factor"),
         (dict(fisher_vector_product="exact"), "fisher_vector_product must be one of 'analytic', 'double_backprop'"),
+        (dict(kl_action_reduction="max"), "kl_action_reduction must be one of 'mean', 'sum'"),
         (dict(batch_size=4096), "batch_size must be at most n_steps * n_envs = 2048 * 1 = 2048, got 4096"),
         (dict(gamma=1.5), "gamma must be a number in [0, 1]"),
         (dict(learning_rate=float("nan")), "learning_rate"),
@@ -278,16 +279,18 @@ def test_loads_sb3_contrib_zip_and_predicts_the_same(tmp_path):
     loaded.learn(256, reset_num_timesteps=False)
 
 
-def test_update_equals_sb3_contrib_with_kl_and_damping_scaled_by_action_dimension():
-    # sb3-contrib averages the KL over the d action dimensions; ours sums it (the joint distribution's KL), so
-    # its Fisher matrix is d times ours' and target_kl = d * theirs, cg_damping = d * theirs give the very same
-    # natural-gradient step. Same weights, same rollout, one update each: the actors must agree.
-    d = 6  # HalfCheetah-v5
+@pytest.mark.parametrize("reduction", ["mean", "sum"])
+def test_update_equals_sb3_contrib(reduction: str):
+    # sb3-contrib averages the KL over the d action dimensions. kl_action_reduction="mean" (default) does the
+    # same, so identical arguments give the identical step; "sum" (the joint distribution's KL) has a Fisher
+    # matrix d times larger, and target_kl = d * theirs, cg_damping = d * theirs give the very same step.
+    # Same weights, same rollout (collected by sb3-contrib), one update each: the actors must agree.
+    d = 6 if reduction == "sum" else 1  # HalfCheetah-v5 has 6 action dimensions
     net = dict(net_arch=dict(pi=[32, 32], vf=[32, 32]))
     reference = sb3_contrib.TRPO("MlpPolicy", "HalfCheetah-v5", seed=0, n_steps=512, batch_size=128, policy_kwargs=net)
     ours = TRPO(
         "MlpPolicy", "HalfCheetah-v5", seed=0, n_steps=512, batch_size=128, policy_kwargs=net,
-        target_kl=d * reference.target_kl, cg_damping=d * reference.cg_damping,
+        target_kl=d * reference.target_kl, cg_damping=d * reference.cg_damping, kl_action_reduction=reduction,
     )  # fmt: skip
     ours.policy.load_state_dict(reference.policy.state_dict())
     reference_train, reference.train = reference.train, lambda: None
@@ -306,9 +309,13 @@ def test_update_equals_sb3_contrib_with_kl_and_damping_scaled_by_action_dimensio
     ours.set_logger(reference.logger)
     before = [p.detach().clone() for p in ours.actor_params]
     reference_train()
+    contrib_kl = reference.logger.name_to_value["train/kl_divergence_loss"]
     ours.train()
     by_name = dict(reference.policy.named_parameters())
     for name, param in ours.policy.named_parameters():
         if any(param is p for p in ours.actor_params):
             th.testing.assert_close(param, by_name[name], rtol=1e-4, atol=1e-6)
     assert any(not th.equal(b, p) for b, p in zip(before, ours.actor_params, strict=True))  # a step was taken
+    # the logged KL is in each reduction's own units, d times sb3-contrib's for "sum"; sb3-contrib measures
+    # KL(new || old), we measure the paper's KL(old || new): equal to second order, here within 5%
+    assert ours.logger.name_to_value["train/kl_divergence"] == pytest.approx(d * contrib_kl, rel=5e-2)

@@ -92,6 +92,16 @@ def fisher_outputs(distribution: Distribution) -> tuple[list[th.Tensor], MetricF
     return None
 
 
+def kl_terms_per_sample(distribution: Distribution) -> int:
+    """How many terms SB3's ``kl_divergence`` returns per sample: one per action dimension for diagonal
+    Gaussians (gSDE included) and Bernoullis, one for categoricals (``MultiDiscrete``'s already summed)."""
+    if isinstance(distribution, DiagGaussianDistribution | StateDependentNoiseDistribution):
+        return int(distribution.distribution.loc.shape[-1])
+    if isinstance(distribution, BernoulliDistribution):
+        return int(distribution.distribution.logits.shape[-1])
+    return 1
+
+
 def _categorical_metric(probs: list[th.Tensor]) -> MetricFn:
     def metric(u: list[th.Tensor]) -> list[th.Tensor]:
         return [p * (ui - (p * ui).sum(dim=-1, keepdim=True)) for p, ui in zip(probs, u, strict=True)]

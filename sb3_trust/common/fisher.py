@@ -22,7 +22,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 from torch.func import functional_call, jvp
 
-from sb3_trust.common.distributions import fisher_outputs
+from sb3_trust.common.distributions import fisher_outputs, kl_terms_per_sample
 from sb3_trust.common.math import flatten, unflatten_like
 from sb3_trust.common.policies import TrustActorCriticPolicy
 
@@ -30,14 +30,21 @@ FisherVectorProduct = Callable[[th.Tensor], th.Tensor]
 FVP_METHODS = ("analytic", "double_backprop")
 
 
-def mean_kl(old: Distribution, new: Distribution) -> th.Tensor:
-    """Mean over the batch of ``KL(old || new)``, each KL summed over action dimensions.
+ACTION_REDUCTIONS = ("mean", "sum")
 
-    SB3's ``kl_divergence`` returns one KL per action dimension for Gaussian and Bernoulli distributions;
-    they are summed here (the KL of the joint distribution), where sb3-contrib's TRPO averages them.
+
+def mean_kl(old: Distribution, new: Distribution, action_reduction: str = "sum") -> th.Tensor:
+    """Mean over the batch of ``KL(old || new)``.
+
+    SB3's ``kl_divergence`` returns one KL per action dimension for Gaussian and Bernoulli distributions.
+    ``action_reduction="sum"`` adds them up (the KL of the joint action distribution, as in the TRPO paper and
+    OpenAI baselines); ``"mean"`` averages them (sb3-contrib's TRPO: ``kl_divergence(...).mean()``), which is
+    the joint KL divided by the number of action dimensions.
     """
     kl = kl_divergence(old, new)
-    return (kl.sum(dim=-1) if kl.dim() > 1 else kl).mean()
+    if kl.dim() > 1:
+        kl = kl.mean(dim=-1) if action_reduction == "mean" else kl.sum(dim=-1)
+    return kl.mean()
 
 
 def detached_distribution(policy: ActorCriticPolicy, obs: th.Tensor | dict[str, th.Tensor]) -> Distribution:
@@ -66,8 +73,10 @@ def make_fisher_vector_product(
     obs: th.Tensor | dict[str, th.Tensor],
     damping: float,
     method: str = "analytic",
+    action_reduction: str = "sum",
 ) -> tuple[FisherVectorProduct, str]:
-    """``v -> (F + damping I) v`` at the policy's current parameters, on the observations ``obs``.
+    """``v -> (F + damping I) v`` at the policy's current parameters, on the observations ``obs``, for the
+    Fisher matrix ``F`` of :func:`mean_kl` with the same ``action_reduction``.
 
     :return: the product function and the method actually used (``"double_backprop"`` when ``"analytic"``
         was asked for a distribution without closed form)
@@ -75,10 +84,11 @@ def make_fisher_vector_product(
     distribution = policy.get_distribution(obs)
     found = fisher_outputs(distribution) if method == "analytic" else None
     if found is None:
-        return _double_backprop_fvp(policy, actor_params, obs, damping), "double_backprop"
+        return _double_backprop_fvp(policy, actor_params, obs, damping, action_reduction), "double_backprop"
 
     outputs, metric = found
-    batch_size = outputs[0].shape[0]
+    # the mean over the batch, and with action_reduction="mean" over the KL's per-sample terms
+    normalizer = outputs[0].shape[0] * (kl_terms_per_sample(distribution) if action_reduction == "mean" else 1)
     jacobian_vector_product = _mlp_jacobian_vector_product(policy, actor_params, obs)
     if jacobian_vector_product is None:
         jacobian_vector_product = _functional_jacobian_vector_product(policy, actor_params, obs)
@@ -86,7 +96,7 @@ def make_fisher_vector_product(
     def fvp(vector: th.Tensor) -> th.Tensor:
         weighted = metric(jacobian_vector_product(unflatten_like(vector, actor_params)))
         grads = th.autograd.grad(outputs, actor_params, grad_outputs=weighted, retain_graph=True)
-        return flatten(grads) / batch_size + damping * vector
+        return flatten(grads) / normalizer + damping * vector
 
     return fvp, "analytic"
 
@@ -174,10 +184,14 @@ def _mlp_jacobian_vector_product(
 
 
 def _double_backprop_fvp(
-    policy: ActorCriticPolicy, actor_params: list[nn.Parameter], obs: th.Tensor | dict[str, th.Tensor], damping: float
+    policy: ActorCriticPolicy,
+    actor_params: list[nn.Parameter],
+    obs: th.Tensor | dict[str, th.Tensor],
+    damping: float,
+    action_reduction: str,
 ) -> FisherVectorProduct:
     old = detached_distribution(policy, obs)
-    kl = mean_kl(old, policy.get_distribution(obs))
+    kl = mean_kl(old, policy.get_distribution(obs), action_reduction)
     grad_kl = flatten(th.autograd.grad(kl, actor_params, create_graph=True))
 
     def fvp(vector: th.Tensor) -> th.Tensor:

@@ -15,7 +15,13 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
-from sb3_trust.common.fisher import FVP_METHODS, detached_distribution, make_fisher_vector_product, mean_kl
+from sb3_trust.common.fisher import (
+    ACTION_REDUCTIONS,
+    FVP_METHODS,
+    detached_distribution,
+    make_fisher_vector_product,
+    mean_kl,
+)
 from sb3_trust.common.math import assign_flat, conjugate_gradient, flatten
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
 from sb3_trust.common.validation import check_choice, check_number
@@ -30,10 +36,8 @@ class TRPO(TrustOnPolicyAlgorithm):
 
     Paper: https://arxiv.org/abs/1502.05477 (Schulman et al., 2015); practical algorithm as in John Schulman's
     thesis, http://joschu.net/docs/thesis.pdf (sub-sampled Fisher-vector products, p. 40-42).
-    Code: sb3-contrib's TRPO's argument names and default values, and it loads its zips. One difference of
-    meaning: ``target_kl`` bounds the KL of the joint action distribution (summed over action dimensions, as in
-    the paper), where sb3-contrib averages it over the ``d`` dimensions; ``target_kl = d * theirs`` (and
-    ``cg_damping = d * theirs``) reproduces sb3-contrib's steps.
+    Code: sb3-contrib's TRPO's arguments, default values and update (tested to give the same step from the same
+    weights and rollout), and it loads its zips.
 
     Each update takes the natural-gradient step of the surrogate objective: the Fisher-vector product of the
     mean KL (damped by ``cg_damping``) is inverted by conjugate gradient, the step is scaled to the largest
@@ -59,11 +63,16 @@ class TRPO(TrustOnPolicyAlgorithm):
     :param rollout_buffer_class: Rollout buffer class to use. If ``None``, it will be automatically selected.
     :param rollout_buffer_kwargs: Keyword arguments to pass to the rollout buffer on creation
     :param normalize_advantage: Whether to normalize the advantages over the rollout
-    :param target_kl: Bound on the mean over states of the KL divergence between the action distributions before
-        and after an update (the KL summed over action dimensions)
+    :param target_kl: Bound on the mean KL divergence between the policy before and after an update, with the
+        KL of a multi-dimensional action reduced over its dimensions as ``kl_action_reduction`` says
     :param sub_sampling_factor: Use every n-th sample of the rollout for the Fisher-vector products (the
         gradient and the line search use the whole rollout)
     :param ent_coef: Entropy bonus added to the surrogate objective (0: off, as in the paper)
+    :param kl_action_reduction: How the KL of a ``d``-dimensional Gaussian (or Bernoulli) action is reduced over
+        its dimensions: ``"mean"`` (default; sb3-contrib's, so its settings carry over) bounds the KL per action
+        dimension, i.e. the joint KL by ``d * target_kl``; ``"sum"`` bounds the KL of the joint distribution
+        (the paper's and OpenAI baselines'). The Fisher matrix follows the same reduction, so ``"sum"`` with
+        ``target_kl`` and ``cg_damping`` multiplied by ``d`` takes exactly the steps of ``"mean"``.
     :param fisher_vector_product: ``"analytic"`` (closed-form Fisher metric of the distribution and
         forward-mode Jacobian products, no double backpropagation) or ``"double_backprop"`` (through the KL)
     :param stats_window_size: Window size for the rollout logging (episodes averaged)
@@ -103,6 +112,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         target_kl: float = 0.01,
         sub_sampling_factor: int = 1,
         ent_coef: float = 0.0,
+        kl_action_reduction: str = "mean",
         fisher_vector_product: str = "analytic",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -123,6 +133,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         check_number("sub_sampling_factor", sub_sampling_factor, low=1, integer=True)
         check_number("ent_coef", ent_coef, low=0.0)
         check_choice("fisher_vector_product", fisher_vector_product, FVP_METHODS)
+        check_choice("kl_action_reduction", kl_action_reduction, ACTION_REDUCTIONS)
         super().__init__(
             policy,
             env,
@@ -156,6 +167,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         self.target_kl = target_kl
         self.sub_sampling_factor = sub_sampling_factor
         self.fisher_vector_product = fisher_vector_product
+        self.kl_action_reduction = kl_action_reduction
         self._validate_common(batch_size, normalize_advantage)
         if _init_setup_model:
             self._setup_model()
@@ -221,7 +233,12 @@ class TRPO(TrustOnPolicyAlgorithm):
 
         fvp_data = data if self.sub_sampling_factor == 1 else data.rows(slice(None, None, self.sub_sampling_factor))
         fvp, _ = make_fisher_vector_product(
-            self.policy, actor_params, fvp_data.observations, self.cg_damping, self.fisher_vector_product
+            self.policy,
+            actor_params,
+            fvp_data.observations,
+            self.cg_damping,
+            self.fisher_vector_product,
+            self.kl_action_reduction,
         )
         step_direction, cg_residual = conjugate_gradient(fvp, policy_gradient, self.cg_max_steps)
         # largest step along step_direction with 0.5 * s^T F s <= target_kl (quadratic model of the KL)
@@ -237,7 +254,7 @@ class TRPO(TrustOnPolicyAlgorithm):
             for step in range(1, self.line_search_max_iter + 1):
                 assign_flat(actor_params, original + coefficient * max_step * step_direction)
                 new_objective, distribution = self._surrogate(data, advantages)
-                kl = mean_kl(old_distribution, distribution)
+                kl = mean_kl(old_distribution, distribution, self.kl_action_reduction)
                 if kl <= self.target_kl and new_objective > objective:
                     stats.update(
                         kl=kl.item(),
