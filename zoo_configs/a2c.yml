@@ -118,16 +118,16 @@ FetchReach-v4: &manipulation
   gae_lambda: 0.95
 
 # From the manipulation preset.
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -7.7 +/- 2.6 over 10
-#   deterministic episodes, success rate 0.00 after 50k steps, 67 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo a2c --env FetchReachDense-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 50000
+# Measured (one seed, short budget; not converged): return -7.5 +/- 2.8 over 10
+#   deterministic episodes, success rate 0.00 after 100k steps, 160 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env FetchReachDense-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 FetchReachDense-v4:
   <<: *manipulation
 
 # From the manipulation preset, with a longer budget (pushing is much harder than reaching).
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
-#   deterministic episodes, success rate 0.10 after 50k steps, 77 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo a2c --env FetchPush-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 50000
+# Measured (one seed, short budget; not converged): return -45.0 +/- 15.0 over 10
+#   deterministic episodes, success rate 0.10 after 100k steps, 142 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo a2c --env FetchPush-v4 --config zoo_configs/a2c.yml --seed 0 --n-timesteps 100000
 #   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
 #   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
