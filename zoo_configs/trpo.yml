@@ -1,5 +1,7 @@
 # sb3-trust TRPO hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
 #   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 # RL Zoo's own train with sb3-trust's TRPO (pip install 'sb3-trust[zoo]'; logs/trust_trpo/Hopper-v5_1/):
 #   python -m sb3_trust.zoo --algo trust_trpo --env Hopper-v5 --conf-file zoo_configs/trpo.yml
 # `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip), also
@@ -58,6 +60,8 @@ Pendulum-v1:
 # Measured (one seed, short budget; not converged): return -101.8 +/- 1.9 over 10
 #   deterministic episodes after 100k steps, 48 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env HalfCheetah-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 HalfCheetah-v5: &locomotion
   normalize: true
   n_timesteps: !!float 1e6
@@ -78,6 +82,8 @@ Hopper-v5:
 # Measured (one seed, short budget; not converged): return 263.5 +/- 3.3 over 10
 #   deterministic episodes after 100k steps, 54 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Walker2d-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 Walker2d-v5:
   <<: *locomotion
 
@@ -85,6 +91,8 @@ Walker2d-v5:
 # Measured (one seed, short budget; not converged): return 154.9 +/- 181.1 over 10
 #   deterministic episodes after 100k steps, 84 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Ant-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 Ant-v5:
   <<: *locomotion
 
@@ -92,6 +100,8 @@ Ant-v5:
 # Measured (one seed, short budget; not converged): return 305.8 +/- 12.3 over 10
 #   deterministic episodes after 100k steps, 106 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Humanoid-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
@@ -100,6 +110,8 @@ Humanoid-v5:
 # Measured (one seed, short budget; not converged): return 40.3 +/- 1.1 over 10
 #   deterministic episodes after 100k steps, 48 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Swimmer-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 Swimmer-v5:
   <<: *locomotion
 
@@ -108,6 +120,8 @@ Swimmer-v5:
 # Measured (one seed, short budget; not converged): return -50.0 +/- 0.0 over 10
 #   deterministic episodes, success rate 0.00 after 100k steps, 258 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchReach-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 FetchReach-v4: &manipulation
   normalize: true
   n_timesteps: !!float 2e5
@@ -121,6 +135,8 @@ FetchReach-v4: &manipulation
 # Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -0.6 +/- 0.3 over 10
 #   deterministic episodes, success rate 1.00 after 50k steps, 151 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchReachDense-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 FetchReachDense-v4:
   <<: *manipulation
 
@@ -128,6 +144,8 @@ FetchReachDense-v4:
 # Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
 #   deterministic episodes, success rate 0.10 after 50k steps, 124 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchPush-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
+#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
+#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 #   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
 #   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
