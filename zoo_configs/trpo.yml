@@ -57,11 +57,10 @@ Pendulum-v1:
 # === MuJoCo locomotion ===
 # From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
 # normalization.
-# Measured (one seed, short budget; not converged): return -101.8 +/- 1.9 over 10
-#   deterministic episodes after 100k steps, 48 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, short budget; not converged): return 2165.4 +/- 96.5 over 10
+#   deterministic episodes after 100k steps, 47 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env HalfCheetah-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: -101.8 +/- 1.9.)
 HalfCheetah-v5: &locomotion
   normalize: true
   n_timesteps: !!float 1e6
@@ -72,27 +71,26 @@ HalfCheetah-v5: &locomotion
   n_critic_updates: 15
 
 # From the locomotion preset.
-# Measured (one seed, short budget; not converged): return 968.6 +/- 27.8 over 10
-#   deterministic episodes after 100k steps, 52 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, short budget; not converged): return 1056.4 +/- 973.4 over 10
+#   deterministic episodes after 100k steps, 58 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 968.6 +/- 27.8.)
 Hopper-v5:
   <<: *locomotion
 
 # From the locomotion preset.
-# Measured (one seed, short budget; not converged): return 263.5 +/- 3.3 over 10
+# Measured (one seed, short budget; not converged): return 541.8 +/- 11.4 over 10
 #   deterministic episodes after 100k steps, 54 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Walker2d-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 263.5 +/- 3.3.)
 Walker2d-v5:
   <<: *locomotion
 
 # From the locomotion preset.
-# Measured (one seed, short budget; not converged): return 154.9 +/- 181.1 over 10
-#   deterministic episodes after 100k steps, 84 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, short budget; not converged): return 3.3 +/- 12.4 over 10
+#   deterministic episodes after 100k steps, 82 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Ant-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 154.9 +/- 181.1.)
 Ant-v5:
   <<: *locomotion
 
@@ -107,11 +105,10 @@ Humanoid-v5:
   n_timesteps: !!float 2e6
 
 # From the locomotion preset.
-# Measured (one seed, short budget; not converged): return 40.3 +/- 1.1 over 10
-#   deterministic episodes after 100k steps, 48 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, short budget; not converged): return 41.3 +/- 1.1 over 10
+#   deterministic episodes after 100k steps, 44 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Swimmer-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 40.3 +/- 1.1.)
 Swimmer-v5:
   <<: *locomotion
 
