@@ -95,11 +95,10 @@ Ant-v5:
   <<: *locomotion
 
 # From the locomotion preset, with RL Zoo's longer budget for Humanoid.
-# Measured (one seed, short budget; not converged): return 305.8 +/- 12.3 over 10
-#   deterministic episodes after 100k steps, 106 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, short budget; not converged): return 351.4 +/- 32.9 over 10
+#   deterministic episodes after 100k steps, 98 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Humanoid-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 305.8 +/- 12.3.)
 Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
