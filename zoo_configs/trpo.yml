@@ -138,10 +138,9 @@ FetchReachDense-v4:
 
 # From the manipulation preset, with a longer budget (pushing is much harder than reaching).
 # Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
-#   deterministic episodes, success rate 0.10 after 50k steps, 124 s of training on a shared 2-core machine (2026-12):
+#   deterministic episodes, success rate 0.10 after 50k steps, 128 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchPush-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: the same.)
 #   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
 #   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
