@@ -112,7 +112,7 @@ Swimmer-v5:
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs).
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -50.0 +/- 0.0 over 10
+# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -50.0 +/- 0.0 over 10
 #   deterministic episodes, success rate 0.00 after 50k steps, 119 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env FetchReach-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 FetchReach-v4: &manipulation
@@ -126,14 +126,14 @@ FetchReach-v4: &manipulation
   n_epochs: 10
 
 # From the manipulation preset.
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -0.6 +/- 0.3 over 10
+# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -0.6 +/- 0.3 over 10
 #   deterministic episodes, success rate 1.00 after 50k steps, 135 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env FetchReachDense-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 FetchReachDense-v4:
   <<: *manipulation
 
 # From the manipulation preset, with a longer budget (pushing is much harder than reaching).
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
+# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -45.0 +/- 15.0 over 10
 #   deterministic episodes, success rate 0.10 after 50k steps, 127 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env FetchPush-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
 #   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation

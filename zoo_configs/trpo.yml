@@ -60,7 +60,8 @@ Pendulum-v1:
 # Measured (one seed, short budget; not converged): return 2165.4 +/- 96.5 over 10
 #   deterministic episodes after 100k steps, 47 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env HalfCheetah-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: -101.8 +/- 1.9.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   -101.8 +/- 1.9.)
 HalfCheetah-v5: &locomotion
   normalize: true
   n_timesteps: !!float 1e6
@@ -74,7 +75,8 @@ HalfCheetah-v5: &locomotion
 # Measured (one seed, short budget; not converged): return 1056.4 +/- 973.4 over 10
 #   deterministic episodes after 100k steps, 58 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 968.6 +/- 27.8.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   968.6 +/- 27.8.)
 Hopper-v5:
   <<: *locomotion
 
@@ -82,7 +84,8 @@ Hopper-v5:
 # Measured (one seed, short budget; not converged): return 541.8 +/- 11.4 over 10
 #   deterministic episodes after 100k steps, 54 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Walker2d-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 263.5 +/- 3.3.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   263.5 +/- 3.3.)
 Walker2d-v5:
   <<: *locomotion
 
@@ -90,7 +93,8 @@ Walker2d-v5:
 # Measured (one seed, short budget; not converged): return 3.3 +/- 12.4 over 10
 #   deterministic episodes after 100k steps, 82 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Ant-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 154.9 +/- 181.1.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   154.9 +/- 181.1.)
 Ant-v5:
   <<: *locomotion
 
@@ -98,7 +102,8 @@ Ant-v5:
 # Measured (one seed, short budget; not converged): return 351.4 +/- 32.9 over 10
 #   deterministic episodes after 100k steps, 98 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Humanoid-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 305.8 +/- 12.3.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   305.8 +/- 12.3.)
 Humanoid-v5:
   <<: *locomotion
   n_timesteps: !!float 2e6
@@ -107,7 +112,8 @@ Humanoid-v5:
 # Measured (one seed, short budget; not converged): return 41.3 +/- 1.1 over 10
 #   deterministic episodes after 100k steps, 44 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Swimmer-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: 40.3 +/- 1.1.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   40.3 +/- 1.1.)
 Swimmer-v5:
   <<: *locomotion
 
@@ -128,19 +134,20 @@ FetchReach-v4: &manipulation
   n_critic_updates: 10
 
 # From the manipulation preset.
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -0.6 +/- 0.3 over 10
-#   deterministic episodes, success rate 1.00 after 50k steps, 151 s of training on a shared 2-core machine (2026-12):
+# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -0.6 +/- 0.2 over 10
+#   deterministic episodes, success rate 1.00 after 50k steps, 98 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchReachDense-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   -0.6 +/- 0.3, success rate 1.00.)
 FetchReachDense-v4:
   <<: *manipulation
 
 # From the manipulation preset, with a longer budget (pushing is much harder than reaching).
-# Measured (one seed, short budget: 100k takes over 4 min here; not converged): return -45.0 +/- 15.0 over 10
+# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -45.0 +/- 15.0 over 10
 #   deterministic episodes, success rate 0.10 after 50k steps, 128 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env FetchPush-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 50000
-#   (Same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a: the same.)
+#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
+#   -45.0 +/- 15.0, success rate 0.10.)
 #   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
 #   seeds (one of the ten episodes starts with the object at the goal).
 FetchPush-v4:
