@@ -1,7 +1,5 @@
 # sb3-trust TRPO hyperparameters in the RL Zoo format: keys are env ids, plus `default` for any other env.
 #   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 # RL Zoo's own train with sb3-trust's TRPO (pip install 'sb3-trust[zoo]'; logs/trust_trpo/Hopper-v5_1/):
 #   python -m sb3_trust.zoo --algo trust_trpo --env Hopper-v5 --conf-file zoo_configs/trpo.yml
 # `normalize: true` is sb3-trust's in-model normalization (observations and rewards, saved in the zip), also
@@ -120,10 +118,9 @@ Swimmer-v5:
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (critic lr 3e-4, gamma 0.99, GAE lambda 0.95, 10 critic epochs).
 # Measured (one seed, short budget; not converged): return -50.0 +/- 0.0 over 10
-#   deterministic episodes, success rate 0.00 after 100k steps, 258 s of training on a shared 2-core machine (2026-12):
+#   deterministic episodes, success rate 0.00 after 100k steps (sparse reward: no success yet), 215 s of training
+#   on a shared 2-core machine (2026-12, with the kl_action_reduction: mean default):
 #   sb3-trust train --algo trpo --env FetchReach-v4 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   Run before TRPO's default became kl_action_reduction: mean (8ca642a), i.e. with the joint-KL bound that
-#   `kl_action_reduction: sum` now gives; as written, the entry now allows a joint KL d times larger (d actions).
 FetchReach-v4: &manipulation
   normalize: true
   n_timesteps: !!float 2e5
