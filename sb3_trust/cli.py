@@ -12,10 +12,10 @@ import shlex
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
-from typing import NoReturn
 
 import torch as th
 
+from sb3_trust.arguments import Parser, non_negative_int, positive_int
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS, DEFAULT_N_TIMESTEPS, VEC_ENVS, evaluate_zip, resolve_run_config, train
@@ -24,36 +24,9 @@ from sb3_trust.tuning.cli import add_tune_arguments, run_tune
 PROG = "sb3-trust"
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, with its usage errors raised as :class:`BadInput` (one line, exit status 2)."""
-
-    def error(self, message: str) -> NoReturn:
-        raise BadInput(f"{message} (see '{self.prog} --help')")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROG, description="Train and evaluate sb3-trust's TRPO, PPO and A2C.")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    parser = Parser(prog=PROG, description="Train and evaluate sb3-trust's TRPO, PPO and A2C.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser, metavar="COMMAND")
 
     train_parser = commands.add_parser(
         "train",
@@ -71,14 +44,16 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML file of hyperparameters")
     train_parser.add_argument(
         "--n-timesteps",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help=f"total environment steps (default: the config entry's n_timesteps, else {DEFAULT_N_TIMESTEPS})",
     )
-    train_parser.add_argument("--seed", type=_seed, metavar="S", help="random seed (default: drawn and recorded)")
+    train_parser.add_argument(
+        "--seed", type=non_negative_int, metavar="S", help="random seed (default: drawn and recorded)"
+    )
     train_parser.add_argument(
         "--n-envs",
-        type=_positive_int,
+        type=positive_int,
         metavar="K",
         help="environments stepped together (default: the config's, else 1)",
     )
@@ -99,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a hyperparameter (values in YAML: 64, 3e-4, lin_3e-4, true, 'dict(net_arch=[64, 64])')",
     )
     train_parser.add_argument(
-        "--n-eval-episodes", type=_positive_int, default=5, metavar="N", help="episodes of the final evaluation"
+        "--n-eval-episodes", type=positive_int, default=5, metavar="N", help="episodes of the final evaluation"
     )
     train_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
     train_parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
@@ -113,8 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     eval_parser.add_argument("model", metavar="MODEL_ZIP", help="a zip written by model.save()")
     eval_parser.add_argument("--env", metavar="ENV_ID", help="environment id (default: from config.yml beside it)")
-    eval_parser.add_argument("--n-episodes", type=_positive_int, default=10, metavar="N", help="episodes")
-    eval_parser.add_argument("--seed", type=_seed, metavar="S", help="seed of the evaluation environment")
+    eval_parser.add_argument("--n-episodes", type=positive_int, default=10, metavar="N", help="episodes")
+    eval_parser.add_argument("--seed", type=non_negative_int, metavar="S", help="seed of the evaluation environment")
     mode = eval_parser.add_mutually_exclusive_group()
     mode.add_argument(
         "--deterministic", dest="deterministic", action="store_true", default=True, help="mean actions (default)"

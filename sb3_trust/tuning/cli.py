@@ -11,10 +11,10 @@ import argparse
 import shlex
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
 
 from rich.console import Console
 
+from sb3_trust.arguments import Parser, non_negative_int, positive_int, positive_seconds
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS
@@ -24,36 +24,6 @@ from sb3_trust.tuning.study import JOURNAL_FILE, PRUNERS, SAMPLERS
 from sb3_trust.tuning.tuner import TuneSettings, tune
 
 PROG = "sb3-trust tune"
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
 
 
 def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
@@ -75,9 +45,9 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         help="gymnasium environment id; several: each trial trains on all and scores the mean normalized return",
     )
     parser.add_argument("--preset", default="default", choices=list(PRESETS), help="the preset the search starts from")
-    parser.add_argument("--n-trials", required=True, type=_positive_int, metavar="N", help="trials this command runs")
+    parser.add_argument("--n-trials", required=True, type=positive_int, metavar="N", help="trials this command runs")
     parser.add_argument(
-        "--n-timesteps", required=True, type=_positive_int, metavar="N", help="training steps per seed of a trial"
+        "--n-timesteps", required=True, type=positive_int, metavar="N", help="training steps per seed of a trial"
     )
     parser.add_argument(
         "--search",
@@ -96,7 +66,7 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="fixed hyperparameter on top of preset and config, e.g. n_steps=512 'policy_kwargs=dict(net_arch=[64])'",
     )
-    parser.add_argument("--n-envs", type=_positive_int, metavar="K", help="environments stepped together")
+    parser.add_argument("--n-envs", type=positive_int, metavar="K", help="environments stepped together")
     parser.add_argument(
         "--storage",
         metavar="URL",
@@ -104,27 +74,27 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--study-name", metavar="NAME", help="default: <algo>-<env>-<preset>-<search>")
     parser.add_argument("--output", metavar="DIR", help="output folder (default: runs/tune_<study name>)")
-    parser.add_argument("--n-jobs", type=_positive_int, default=1, metavar="J", help="worker processes (default 1)")
-    parser.add_argument("--n-seeds", type=_positive_int, default=1, metavar="K", help="seeds per trial (default 1)")
+    parser.add_argument("--n-jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
+    parser.add_argument("--n-seeds", type=positive_int, default=1, metavar="K", help="seeds per trial (default 1)")
     parser.add_argument(
-        "--n-evaluations", type=_positive_int, default=5, metavar="E", help="evaluations per trial (default 5)"
+        "--n-evaluations", type=positive_int, default=5, metavar="E", help="evaluations per trial (default 5)"
     )
     parser.add_argument(
-        "--n-eval-episodes", type=_positive_int, default=5, metavar="N", help="episodes per evaluation (default 5)"
+        "--n-eval-episodes", type=positive_int, default=5, metavar="N", help="episodes per evaluation (default 5)"
     )
     parser.add_argument("--pruner", default="median", choices=list(PRUNERS), help="default: median")
     parser.add_argument("--sampler", default="tpe", choices=list(SAMPLERS), help="default: tpe")
     parser.add_argument(
         "--n-startup-trials",
-        type=_count,
+        type=non_negative_int,
         default=5,
         metavar="N",
         help="random trials before TPE, and finished trials before the median pruner prunes (default 5)",
     )
-    parser.add_argument("--timeout", type=_seconds, metavar="SECONDS", help="no trial starts after this time")
+    parser.add_argument("--timeout", type=positive_seconds, metavar="SECONDS", help="no trial starts after this time")
     parser.add_argument(
         "--max-trials",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="stop every worker (on any host) once the study holds N complete or pruned trials",
     )
@@ -142,10 +112,10 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ENV_ID=RETURN",
         help="with several --env: the return scored 1 (default: the env's reward_threshold); random scores 0",
     )
-    parser.add_argument("--seed", type=_count, default=0, metavar="S", help="base of trial and sampler seeds")
+    parser.add_argument("--seed", type=non_negative_int, default=0, metavar="S", help="base of trial and sampler seeds")
     parser.add_argument(
         "--heartbeat-interval",
-        type=_positive_int,
+        type=positive_int,
         default=60,
         metavar="SECONDS",
         help="a running trial's heartbeat; one silent for 3 intervals (its worker died) is retried (default 60)",
@@ -246,16 +216,9 @@ def run_tune(args: argparse.Namespace) -> int:
     return 0
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, with its usage errors raised as :class:`BadInput` (one line, exit status 2)."""
-
-    def error(self, message: str) -> NoReturn:
-        raise BadInput(f"{message} (see '{self.prog} --help')")
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m sb3_trust.tuning ...``; returns the exit status."""
-    parser = _Parser(prog="python -m sb3_trust.tuning")
+    parser = Parser(prog="python -m sb3_trust.tuning")
     add_tune_arguments(parser)
     try:
         return run_tune(parser.parse_args(list(sys.argv[1:] if argv is None else argv)))
