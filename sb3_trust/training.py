@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import difflib
-import importlib.util
 import inspect
 import json
 import time
@@ -260,8 +259,8 @@ def train(
     n_eval_episodes: int = 5,
 ) -> TrainResult:
     """Train ``run`` and write into ``output``: ``model.zip``, ``config.yml`` (``run`` in the zoo format, to
-    reproduce it with ``--config``), ``command.txt``, SB3's ``progress.csv`` (and TensorBoard events when
-    tensorboard is installed), ``episodes.csv``, ``learning_curve.png`` and ``evaluation.json``.
+    reproduce it with ``--config``), ``command.txt``, SB3's ``progress.csv`` and TensorBoard event file,
+    ``episodes.csv``, ``learning_curve.png`` and ``evaluation.json``.
 
     :raises BadInput: before anything is written, if the run cannot start
     """
@@ -277,7 +276,7 @@ def train(
     (folder / "config.yml").write_text(config_text)
     (folder / "command.txt").write_text(command + "\n")
 
-    formats = ["csv"] + (["tensorboard"] if importlib.util.find_spec("tensorboard") else [])
+    formats = ["csv", "tensorboard"]
     model.set_logger(configure(str(folder), [*formats, *(["stdout"] if log_stdout else [])]))
     recorder = EpisodeRecorder()
     start = time.perf_counter()

@@ -96,7 +96,10 @@ def cartpole_run(trained) -> tuple[Path, subprocess.CompletedProcess[str]]:
 
 def test_train_writes_the_run_folder(cartpole_run):
     output, result = cartpole_run
-    assert sorted(path.name for path in output.iterdir()) == [
+    names = sorted(path.name for path in output.iterdir())
+    events = [name for name in names if name.startswith("events.out.tfevents.")]
+    assert len(events) == 1  # SB3's TensorBoard log
+    assert [name for name in names if name not in events] == [
         "command.txt",
         "config.yml",
         "episodes.csv",
