@@ -43,3 +43,17 @@ def positive_seconds(text: str) -> float:
     if not value > 0 or math.isinf(value):
         raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
     return value
+
+
+def add_overrides_argument(parser: argparse.ArgumentParser, help: str) -> None:
+    """``-p/--hyperparameter KEY=VALUE ...``, collected into ``args.overrides``."""
+    parser.add_argument(
+        "-p",
+        "--hyperparameter",
+        dest="overrides",
+        action="extend",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help=help,
+    )

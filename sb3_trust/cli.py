@@ -15,7 +15,7 @@ from dataclasses import asdict
 
 import torch as th
 
-from sb3_trust.arguments import Parser, non_negative_int, positive_int
+from sb3_trust.arguments import Parser, add_overrides_argument, non_negative_int, positive_int
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS, DEFAULT_N_TIMESTEPS, VEC_ENVS, evaluate_zip, resolve_run_config, train
@@ -63,14 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.add_argument(
         "--output", metavar="DIR", help="output folder (default: runs/<algo>_<env>_<seed or timestamp>)"
     )
-    train_parser.add_argument(
-        "-p",
-        "--hyperparameter",
-        dest="overrides",
-        action="extend",
-        nargs="+",
-        default=[],
-        metavar="KEY=VALUE",
+    add_overrides_argument(
+        train_parser,
         help="override a hyperparameter (values in YAML: 64, 3e-4, lin_3e-4, true, 'dict(net_arch=[64, 64])')",
     )
     train_parser.add_argument(

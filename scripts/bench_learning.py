@@ -24,7 +24,6 @@ import multiprocessing
 import os
 import platform
 import shlex
-import subprocess
 import sys
 import time
 import traceback
@@ -35,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _machine import cpu_model, git_commit  # scripts/_machine.py, beside this script
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 DEFAULT_ENVS = ["HalfCheetah-v5", "Hopper-v5", "Walker2d-v5"]
@@ -477,30 +477,6 @@ def plot_curves(rows: list[dict[str, Any]], out_dir: Path, resamples: int) -> li
 
 
 # --- machine --------------------------------------------------------------------------------------------------
-
-
-def git_commit() -> str:
-    try:
-        root = Path(__file__).resolve().parent.parent
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--", "sb3_trust"], cwd=root, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        return commit + (" (sb3_trust/ modified)" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def machine_lines(threads: int) -> list[str]:

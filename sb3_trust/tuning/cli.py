@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from rich.console import Console
 
-from sb3_trust.arguments import Parser, non_negative_int, positive_int, positive_seconds
+from sb3_trust.arguments import Parser, add_overrides_argument, non_negative_int, positive_int, positive_seconds
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS
@@ -56,14 +56,8 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         help="full: the specification's ranges; narrow: half as wide, centred on the preset (default: full)",
     )
     parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)")
-    parser.add_argument(
-        "-p",
-        "--hyperparameter",
-        dest="overrides",
-        action="extend",
-        nargs="+",
-        default=[],
-        metavar="KEY=VALUE",
+    add_overrides_argument(
+        parser,
         help="fixed hyperparameter on top of preset and config, e.g. n_steps=512 'policy_kwargs=dict(net_arch=[64])'",
     )
     parser.add_argument("--n-envs", type=positive_int, metavar="K", help="environments stepped together")
