@@ -13,7 +13,8 @@ from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
 from sb3_trust.a2c.policies import MlpPolicy, MultiInputPolicy
-from sb3_trust.common.on_policy import TrustOnPolicyAlgorithm
+from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
+from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm
 from sb3_trust.common.validation import check_number
 
 SelfA2C = TypeVar("SelfA2C", bound="A2C")
@@ -127,22 +128,28 @@ class A2C(TrustOnPolicyAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         data = self.rollout_tensors()
-        values, log_prob, entropy = self.policy.evaluate_actions(data.observations, data.actions)
-        values = values.flatten()
         advantages = data.advantages
         if self.normalize_advantage:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
 
-        policy_loss = -(advantages * log_prob).mean()
-        # with returns = advantages + V_old, this is the specification's mean squared advantage
-        value_loss = F.mse_loss(values, data.returns)
-        entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
-        loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-
-        self.policy.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
+        fast = self.plain_actor_critic()
+        if fast is None:
+            self.policy.optimizer.zero_grad(set_to_none=True)
+            values, log_prob, entropy = self.policy.evaluate_actions(data.observations, data.actions)
+            values = values.flatten()
+            policy_loss = -(advantages * log_prob).mean()
+            # with returns = advantages + V_old, this is the specification's mean squared advantage
+            value_loss = F.mse_loss(values, data.returns)
+            entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+            loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+            loss.backward()
+        else:  # the closed form overwrites every gradient: nothing to zero
+            policy_loss, value_loss, entropy_loss = self._plain_gradients(fast, data, advantages)
         if self.max_grad_norm is not None:
-            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm, foreach=True)
+            if fast is None:
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm, foreach=True)
+            else:
+                fast.clip_gradients(self.max_grad_norm)
         self.policy.optimizer.step()
         self._n_updates += 1
 
@@ -156,6 +163,24 @@ class A2C(TrustOnPolicyAlgorithm):
         self.logger.record("train/value_loss", value_loss.item())
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
+    def _plain_gradients(
+        self, net: PlainActorCritic, data: RolloutTensors, advantages: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """The losses of :meth:`train` and their gradients (written to ``.grad``) in closed form, no autograd."""
+        with th.no_grad():
+            fwd = net.forward(net.inputs(data.observations))  # type: ignore[arg-type]
+            log_std = self.policy.log_std
+            log_prob = GaussianLogProb(data.actions, fwd.mean, log_std)
+            policy_loss = -(advantages * log_prob.value).mean()
+            value_error = fwd.values - data.returns
+            value_loss = value_error.square().mean()
+            entropy_loss = -gaussian_entropy_value(log_std)
+            n = len(value_error)
+            grad_mean, grad_log_std = log_prob.backward(advantages * (-1.0 / n))
+            # d entropy / d log_std = 1 per dimension
+            net.backward(fwd, grad_mean, value_error[:, None] * (2.0 * self.vf_coef / n), grad_log_std - self.ent_coef)
+        return policy_loss, value_loss, entropy_loss
 
     def learn(
         self: SelfA2C,

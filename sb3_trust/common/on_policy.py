@@ -19,16 +19,22 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictRolloutBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import is_wrapped
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env.patch_gym import _patch_env
 from torch import nn
 
 from sb3_trust.common.advantages import compute_gae
 from sb3_trust.common.distributions import fisher_outputs
+from sb3_trust.common.fast_mlp import PlainActorCritic
 from sb3_trust.common.policies import TrustActorCriticPolicy
 from sb3_trust.common.validation import check_number
+from sb3_trust.common.vec_env import LeanDummyVecEnv, vec_env_stepper
 
 # rows per batched forward pass at the end of a rollout (bounds memory for large n_steps * n_envs)
 _EVAL_CHUNK = 8192
@@ -124,6 +130,21 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
 
     policy: ActorCriticPolicy
 
+    @staticmethod
+    def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
+        """SB3's wrapping, with :class:`LeanDummyVecEnv` in place of ``DummyVecEnv`` for a single env."""
+        if not isinstance(env, VecEnv):
+            env = _patch_env(env)
+            if monitor_wrapper and not is_wrapped(env, Monitor):
+                if verbose >= 1:
+                    print("Wrapping the env with a `Monitor` wrapper")
+                env = Monitor(env)
+            if verbose >= 1:
+                print("Wrapping the env in a LeanDummyVecEnv.")
+            single = env
+            env = LeanDummyVecEnv([lambda: single])
+        return OnPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
+
     def _validate_common(self, batch_size: int | None, normalize_advantage: bool) -> None:
         """Checks shared by all three algorithms; run in ``__init__`` before any environment step."""
         check_number("n_steps", self.n_steps, low=1, integer=True)
@@ -139,6 +160,17 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 )
         if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
             raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+
+    def plain_actor_critic(self) -> PlainActorCritic | None:
+        """The closed-form training passes for the current policy, when its structure allows them (cached)."""
+        cached = getattr(self, "_plain_net", None)
+        if cached is None or cached[0] is not self.policy:
+            cached = (self.policy, PlainActorCritic.build(self.policy))
+            self._plain_net = cached
+        return cached[1]
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_plain_net"]
 
     # --- collection --------------------------------------------------------------------------------------
 
@@ -165,11 +197,12 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             policy.reset_noise(env.num_envs)
         callback.on_rollout_start()
 
-        sample_actions = _action_sampler(policy, self.device)
+        sample_actions = _action_sampler(policy, self.device, n_rollout_steps, env.num_envs)
         is_box = isinstance(self.action_space, spaces.Box)
-        low, high = (self.action_space.low, self.action_space.high) if is_box else (None, None)  # type: ignore[attr-defined]
+        low, high = (self.action_space.low, self.action_space.high) if is_box else (0.0, 0.0)  # type: ignore[attr-defined]
         truncated_final_obs: list[tuple[int, int, Any]] = []
 
+        step_env = vec_env_stepper(env)
         new_obs: Any = self._last_obs
         dones: np.ndarray = self._last_episode_starts  # type: ignore[assignment]
         for step in range(n_rollout_steps):
@@ -179,11 +212,14 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             actions = sample_actions(self._last_obs)
             clipped_actions = actions
             if is_box:
+                # np.minimum/np.maximum: np.clip's result for about half its per-call cost
                 clipped_actions = (
-                    policy.unscale_action(actions) if policy.squash_output else np.clip(actions, low, high)
+                    policy.unscale_action(actions)
+                    if policy.squash_output
+                    else np.minimum(np.maximum(actions, low), high)
                 )
 
-            new_obs, rewards, dones, infos = env.step(clipped_actions)
+            new_obs, rewards, dones, infos = step_env(clipped_actions)
             self.num_timesteps += env.num_envs
 
             callback.update_locals(locals())
@@ -192,16 +228,19 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             self._update_info_buffer(infos, dones)
 
             self._store(rollout_buffer, step, actions, rewards)
-            for idx in np.flatnonzero(dones):
-                info = infos[idx]
-                if info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
-                    truncated_final_obs.append((step, int(idx), info["terminal_observation"]))
+            if dones.any():
+                for idx in np.flatnonzero(dones):
+                    info = infos[idx]
+                    if info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
+                        truncated_final_obs.append((step, int(idx), info["terminal_observation"]))
             self._last_obs = new_obs
             self._last_episode_starts = dones
 
         rollout_buffer.pos = rollout_buffer.buffer_size
         rollout_buffer.full = True
-        self._finish_rollout(rollout_buffer, new_obs, dones, truncated_final_obs)
+        self._finish_rollout(
+            rollout_buffer, new_obs, dones, truncated_final_obs, log_probs=getattr(sample_actions, "log_probs", None)
+        )
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
@@ -222,8 +261,10 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         last_obs: Any,
         last_dones: np.ndarray,
         truncated_final_obs: list[tuple[int, int, Any]],
+        log_probs: np.ndarray | None = None,
     ) -> None:
-        """Batched end-of-rollout work: statistics, values, log-probabilities, bootstrapping, GAE."""
+        """Batched end-of-rollout work: statistics, values, log-probabilities (unless the sampler gave them:
+        ``log_probs``, one per step and env), bootstrapping, GAE."""
         policy = self.policy
         if isinstance(policy, TrustActorCriticPolicy):
             # Statistics change only here, between collection and training, so that the policy that
@@ -241,17 +282,22 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         padding = np.zeros((n_envs + len(truncated_final_obs), *flat_actions.shape[1:]), dtype=flat_actions.dtype)
         actions = self._actions_tensor(np.concatenate([flat_actions, padding]))
         values = th.empty(len(actions))
-        log_probs = th.empty(len(actions))
+        evaluated_log_probs = th.empty(len(actions))
         with th.no_grad():
             for start in range(0, len(actions), _EVAL_CHUNK):
                 stop = start + _EVAL_CHUNK
                 chunk_obs = _flat_obs_rows(obs, start, stop, self.device)
-                chunk_values, chunk_log_prob, _ = policy.evaluate_actions(chunk_obs, actions[start:stop])
+                if log_probs is None:
+                    chunk_values, chunk_log_prob, _ = policy.evaluate_actions(chunk_obs, actions[start:stop])
+                    evaluated_log_probs[start:stop] = chunk_log_prob.cpu()
+                else:
+                    chunk_values = policy.predict_values(chunk_obs)
                 values[start:stop] = chunk_values.flatten().cpu()
-                log_probs[start:stop] = chunk_log_prob.cpu()
         values_np = values.numpy()
         buffer.values[:] = values_np[:n_rows].reshape(buffer.values.shape)
-        buffer.log_probs[:] = log_probs.numpy()[:n_rows].reshape(buffer.log_probs.shape)
+        if log_probs is None:
+            log_probs = evaluated_log_probs.numpy()[:n_rows]
+        buffer.log_probs[:] = log_probs.reshape(buffer.log_probs.shape)
         last_values = values_np[n_rows : n_rows + n_envs]
         # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
         for (step, idx, _), value in zip(truncated_final_obs, values_np[n_rows + n_envs :], strict=True):
@@ -301,8 +347,10 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         )
 
 
-def _action_sampler(policy: ActorCriticPolicy, device: th.device) -> Callable[[Any], np.ndarray]:
-    """``observations -> sampled actions`` for one rollout step, as NumPy arrays.
+def _action_sampler(
+    policy: ActorCriticPolicy, device: th.device, n_steps: int, n_envs: int
+) -> Callable[[Any], np.ndarray]:
+    """``observations -> sampled actions`` for each of the ``n_steps`` steps of a rollout, as NumPy arrays.
 
     The NumPy actor where the policy's structure allows it, else the policy's ``sample_actions`` (actor only),
     else, for a policy that is not one of ours (e.g. loaded from an SB3 or sb3-contrib zip), SB3's
@@ -311,7 +359,7 @@ def _action_sampler(policy: ActorCriticPolicy, device: th.device) -> Callable[[A
     if isinstance(policy, TrustActorCriticPolicy):
         numpy_actor = policy.numpy_actor()
         if numpy_actor is not None:
-            return numpy_actor.sample
+            return numpy_actor.rollout_sampler(n_steps, n_envs)
         torch_sample = policy.sample_actions
     else:
 

@@ -134,6 +134,36 @@ class NumpyGaussianActor:
         noise = np.random.standard_normal(mean.shape).astype(np.float32)  # noqa: NPY002
         return mean + noise * np.exp(self.log_std)
 
+    def rollout_sampler(self, n_steps: int, n_envs: int) -> RolloutSampler:
+        """``sample`` for the ``n_steps`` steps of one rollout, and the log-probabilities of its actions."""
+        return RolloutSampler(self, n_steps, n_envs)
+
+
+class RolloutSampler:
+    """Samples the actions of one rollout's steps; knows their log-probabilities before the first step.
+
+    The parameters do not change during collection, so the noise of every step is drawn in one call, the
+    standard deviation computed once, and each action's log-probability follows from its noise alone:
+    ``a = mu + sigma * z`` has ``log p(a) = -|z|^2 / 2 - sum(log sigma) - d log(2 pi) / 2``. That saves the
+    actor's share of the batched pass at the end of the rollout (only values are left to compute there).
+    """
+
+    def __init__(self, actor: NumpyGaussianActor, n_steps: int, n_envs: int) -> None:
+        self.actor = actor
+        dim = len(actor.log_std)
+        noise = np.random.standard_normal((n_steps, n_envs, dim))  # noqa: NPY002  (see NumpyGaussianActor)
+        log_std = actor.log_std.astype(np.float64)
+        #: ``(n_steps, n_envs)`` log-probabilities of the actions this sampler returns, step by step
+        self.log_probs = (-0.5 * np.square(noise).sum(axis=-1) - log_std.sum() - 0.5 * dim * np.log(2 * np.pi)).astype(
+            np.float32
+        )
+        self._scaled_noise = iter((noise * np.exp(log_std)).astype(np.float32))
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        actions = self.actor.mean(obs)
+        actions += next(self._scaled_noise)
+        return actions
+
 
 def _view(tensor: th.Tensor) -> np.ndarray:
     """A NumPy view (no copy) of a CPU tensor's current values."""

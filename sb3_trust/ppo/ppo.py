@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
-import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
@@ -13,7 +14,8 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import FloatSchedule, explained_variance
 from torch.nn import functional as F
 
-from sb3_trust.common.on_policy import TrustOnPolicyAlgorithm, split_actor_critic_parameters
+from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
+from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
 from sb3_trust.common.validation import check_number
 from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
 
@@ -209,47 +211,57 @@ class PPO(TrustOnPolicyAlgorithm):
         batches_per_epoch = -(-n_samples // self.batch_size)
         parameters = [p for p in self.policy.parameters() if p.requires_grad]
 
-        policy_losses, value_losses, entropy_losses, clip_fractions, approx_kls = [], [], [], [], []
+        # the closed-form forward and backward passes when the policy has the plain structure, else autograd
+        fast = self.plain_actor_critic()
+        inputs = None if fast is None else fast.inputs(data.observations)  # type: ignore[arg-type]
+
+        policy_losses: list[th.Tensor] = []
+        value_losses: list[th.Tensor] = []
+        entropy_losses: list[th.Tensor] = []
+        clip_fractions: list[th.Tensor] = []
+        approx_kls: list[th.Tensor] = []
         gradient_steps = 0
         stopped = False
         for _ in range(self.n_epochs):
+            # shuffled once per epoch, so that each minibatch is a slice (a view) rather than a gather
             permutation = th.randperm(n_samples, device=self.device)
+            shuffled, shuffled_advantages = data.rows(permutation), advantages[permutation]
+            shuffled_inputs = None if inputs is None else inputs[permutation]
             for start in range(0, n_samples, self.batch_size):
-                index = permutation[start : start + self.batch_size]
-                batch = data.rows(index)
-                batch_advantages = advantages[index]
-                values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, batch.actions)
-                values = values.flatten()
-                log_ratio = log_prob - batch.old_log_prob
-                ratio = th.exp(log_ratio)
-                with th.no_grad():
-                    approx_kl = ((ratio - 1) - log_ratio).mean().item()
-                approx_kls.append(approx_kl)
+                rows = slice(start, start + self.batch_size)
+                batch, batch_advantages = shuffled.rows(rows), shuffled_advantages[rows]
+                if fast is not None and shuffled_inputs is not None:
+                    step = self._plain_minibatch(
+                        fast, shuffled_inputs[rows], batch, batch_advantages, clip_range, clip_range_vf
+                    )
+                else:
+                    step = self._autograd_minibatch(batch, batch_advantages, clip_range, clip_range_vf)
+                approx_kls.append(step.approx_kl)
+                # a float only when a rule needs it (a conversion per minibatch costs time)
+                approx_kl = step.approx_kl.item() if self.target_kl or self.desired_kl else float("nan")
                 if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
                     stopped = True
                     if self.verbose >= 1:
                         print(f"Early stopping after {gradient_steps} gradient steps: approx KL {approx_kl:.4f}")
                     break
 
-                policy_loss, clip_fraction = clipped_surrogate_loss(ratio, batch_advantages, clip_range)
-                value_loss = value_function_loss(values, batch.old_values, batch.returns, clip_range_vf)
-                # entropy bonus (SB3 estimates it by -log_prob where no closed form exists)
-                entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
-                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-
-                self.policy.optimizer.zero_grad(set_to_none=True)
-                loss.backward()
+                if fast is None:
+                    self.policy.optimizer.zero_grad(set_to_none=True)
+                step.backward()  # the closed form overwrites every gradient: nothing to zero
                 if self.max_grad_norm is not None:
-                    th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm, foreach=True)
+                    if fast is None:
+                        th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm, foreach=True)
+                    else:
+                        fast.clip_gradients(self.max_grad_norm)
                 self.policy.optimizer.step()
                 gradient_steps += 1
                 if self.desired_kl is not None:
                     self._adapt_learning_rate(approx_kl)
 
-                policy_losses.append(policy_loss.item())
-                value_losses.append(value_loss.item())
-                entropy_losses.append(entropy_loss.item())
-                clip_fractions.append(clip_fraction)
+                policy_losses.append(step.policy_loss)
+                value_losses.append(step.value_loss)
+                entropy_losses.append(step.entropy_loss)
+                clip_fractions.append(step.clip_fraction)
             if stopped:
                 break
 
@@ -270,6 +282,67 @@ class PPO(TrustOnPolicyAlgorithm):
         self.logger.record("train/clip_range", clip_range)
         if clip_range_vf is not None:
             self.logger.record("train/clip_range_vf", clip_range_vf)
+
+    def _autograd_minibatch(
+        self, batch: RolloutTensors, advantages: th.Tensor, clip_range: float, clip_range_vf: float | None
+    ) -> _Minibatch:
+        """The minibatch's losses through the policy's modules; gradients by autograd."""
+        values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, batch.actions)
+        values = values.flatten()
+        log_ratio = log_prob - batch.old_log_prob
+        ratio = th.exp(log_ratio)
+        with th.no_grad():
+            approx_kl = ((ratio - 1) - log_ratio).mean()
+        policy_loss, clip_fraction = clipped_surrogate_loss(ratio, advantages, clip_range)
+        value_loss = value_function_loss(values, batch.old_values, batch.returns, clip_range_vf)
+        # entropy bonus (SB3 estimates it by -log_prob where no closed form exists)
+        entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+        loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+        return _Minibatch(approx_kl, policy_loss, value_loss, entropy_loss, clip_fraction, loss.backward)
+
+    def _plain_minibatch(
+        self,
+        net: PlainActorCritic,
+        inputs: th.Tensor,
+        batch: RolloutTensors,
+        advantages: th.Tensor,
+        clip_range: float,
+        clip_range_vf: float | None,
+    ) -> _Minibatch:
+        """The same losses as :meth:`_autograd_minibatch`, and their gradients, in closed form (no autograd)."""
+        with th.no_grad():
+            fwd = net.forward(inputs)
+            log_std = self.policy.log_std
+            log_prob = GaussianLogProb(batch.actions, fwd.mean, log_std)
+            log_ratio = log_prob.value - batch.old_log_prob
+            ratio = th.exp(log_ratio)
+            approx_kl = ((ratio - 1) - log_ratio).mean()
+            surrogate = ratio * advantages
+            clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range) * advantages
+            policy_loss = -th.min(surrogate, clipped).mean()
+            clip_fraction = (th.abs(ratio - 1) > clip_range).float().mean()
+            values = fwd.values
+            value_change = values - batch.old_values
+            if clip_range_vf is not None:
+                values = batch.old_values + th.clamp(value_change, -clip_range_vf, clip_range_vf)
+            value_error = values - batch.returns
+            value_loss = value_error.square().mean()
+            entropy_loss = -gaussian_entropy_value(log_std)
+
+        def backward() -> None:
+            n = len(ratio)
+            with th.no_grad():
+                # d/d ratio of -mean(min(r A, clip(r) A)): -A / n where the unclipped term is the minimum
+                # (where both are equal, inside the clip range, autograd splits A between them: the same sum)
+                grad_log_prob = th.where(surrogate <= clipped, advantages, 0.0) * ratio * (-1.0 / n)
+                grad_mean, grad_log_std = log_prob.backward(grad_log_prob)
+                grad_values = value_error * (2.0 * self.vf_coef / n)
+                if clip_range_vf is not None:
+                    grad_values = grad_values * (value_change.abs() <= clip_range_vf)
+                # d entropy / d log_std = 1 per dimension
+                net.backward(fwd, grad_mean, grad_values[:, None], grad_log_std - self.ent_coef)
+
+        return _Minibatch(approx_kl, policy_loss, value_loss, entropy_loss, clip_fraction, backward)
 
     def _adapt_learning_rate(self, approx_kl: float) -> None:
         assert self.desired_kl is not None  # checked by the caller
@@ -300,12 +373,24 @@ class PPO(TrustOnPolicyAlgorithm):
         )
 
 
-def clipped_surrogate_loss(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> tuple[th.Tensor, float]:
+@dataclass
+class _Minibatch:
+    """One minibatch's losses (for the logs), its approximate KL, and the call that writes its gradients."""
+
+    approx_kl: th.Tensor
+    policy_loss: th.Tensor
+    value_loss: th.Tensor
+    entropy_loss: th.Tensor
+    clip_fraction: th.Tensor
+    backward: Callable[[], None]
+
+
+def clipped_surrogate_loss(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> tuple[th.Tensor, th.Tensor]:
     """PPO's clipped surrogate loss ``-mean(min(r A, clip(r, 1 - eps, 1 + eps) A))`` and the fraction of
     samples whose ratio lies outside ``[1 - eps, 1 + eps]``."""
     clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
     loss = -th.min(ratio * advantages, clipped * advantages).mean()
-    clip_fraction = (th.abs(ratio - 1) > clip_range).float().mean().item()
+    clip_fraction = (th.abs(ratio.detach() - 1) > clip_range).float().mean()
     return loss, clip_fraction
 
 
@@ -319,5 +404,6 @@ def value_function_loss(
     return F.mse_loss(values, returns)
 
 
-def _mean(values: list[float]) -> float:
-    return float(np.mean(values)) if values else float("nan")
+def _mean(values: list[th.Tensor]) -> float:
+    """Mean of per-minibatch scalars kept as tensors (one conversion per update, not one per minibatch)."""
+    return th.stack(values).float().mean().item() if values else float("nan")

@@ -274,17 +274,30 @@ class TRPO(TrustOnPolicyAlgorithm):
         value_losses = []
         n_samples = len(data)
         obs = data.observations
+        # closed-form passes for a plain critic network of its own (a shared trunk is the actor's: autograd)
+        fast = self.plain_actor_critic()
+        inputs = None if fast is None or fast.trunk is not None else fast.inputs(obs)  # type: ignore[arg-type]
         for _ in range(self.n_critic_updates):
             permutation = th.randperm(n_samples, device=self.device)
+            # shuffled once per epoch, so that each minibatch of the closed form is a slice (a view)
+            shuffled_inputs = None if inputs is None else inputs[permutation]
+            shuffled_returns = data.returns[permutation]
             for start in range(0, n_samples, self.batch_size):
                 index = permutation[start : start + self.batch_size]
-                batch_obs = {k: v[index] for k, v in obs.items()} if isinstance(obs, dict) else obs[index]
-                values = self.policy.predict_values(batch_obs).flatten()
-                value_loss = F.mse_loss(values, data.returns[index])
-                self.policy.optimizer.zero_grad(set_to_none=True)
-                # gradients reach only the critic's parameters: a parameter shared with the actor is
-                # moved by the trust-region step alone
-                value_loss.backward(inputs=self.critic_params)
+                returns = shuffled_returns[start : start + self.batch_size]
+                if fast is not None and shuffled_inputs is not None:  # overwrites every critic gradient
+                    with th.no_grad():
+                        fwd = fast.forward(shuffled_inputs[start : start + self.batch_size], actor=False)
+                        error = fwd.values - returns
+                        value_loss = error.square().mean()
+                        fast.backward(fwd, None, error[:, None] * (2.0 / len(error)))
+                else:
+                    self.policy.optimizer.zero_grad(set_to_none=True)
+                    batch_obs = {k: v[index] for k, v in obs.items()} if isinstance(obs, dict) else obs[index]
+                    value_loss = F.mse_loss(self.policy.predict_values(batch_obs).flatten(), returns)
+                    # gradients reach only the critic's parameters: a parameter shared with the actor is
+                    # moved by the trust-region step alone
+                    value_loss.backward(inputs=self.critic_params)
                 self.policy.optimizer.step()
                 value_losses.append(value_loss.item())
         return value_losses

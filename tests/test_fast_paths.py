@@ -1,0 +1,293 @@
+"""The fast paths compute what a plain computation computes.
+
+Each fast path (closed-form training passes, the rollout sampler's log-probabilities, the batched end-of-rollout
+pass, the lean DummyVecEnv) is compared with a straightforward reference on fixed data: autograd through the
+policy's modules, SB3's distribution objects, SB3's RolloutBuffer GAE, SB3's DummyVecEnv. Tolerances are 1e-5
+(relative to the largest entry for gradients).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+from sb3_trust import A2C, PPO, TRPO
+from sb3_trust.common.vec_env import LeanDummyVecEnv
+
+
+def _grads(params: list[th.nn.Parameter]) -> list[th.Tensor]:
+    return [p.grad.clone() for p in params]  # type: ignore[union-attr]
+
+
+def _assert_grads_close(fast: list[th.Tensor], reference: list[th.Tensor]) -> None:
+    assert len(fast) == len(reference)
+    for got, expected in zip(fast, reference, strict=True):
+        scale = float(expected.abs().max()) + 1e-12
+        assert float((got - expected).abs().max()) / scale < 1e-5
+
+
+def _clear(params: list[th.nn.Parameter]) -> None:
+    for p in params:
+        p.grad = None
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"clip_range_vf": 0.05},
+        {"policy_kwargs": {"normalize_observations": True}},
+        {"policy_kwargs": {"net_arch": {"pi": [32], "vf": [16, 16]}, "activation_fn": th.nn.ReLU}},
+    ],
+    ids=["spec", "value-clipping", "normalized-obs", "relu-other-widths"],
+)
+def test_ppo_closed_form_minibatch_equals_autograd(kwargs: dict[str, Any]):
+    model = PPO("MlpPolicy", "Pendulum-v1", seed=1, n_steps=256, batch_size=64, **kwargs)
+    model.learn(512)  # trained once: ratios differ from 1, some are clipped
+    net = model.plain_actor_critic()
+    assert net is not None
+    data = model.rollout_tensors()
+    index = th.arange(64)
+    batch, advantages = data.rows(index), data.advantages[index] * 3.0  # larger steps: more clipping
+    clip_range_vf = None if model.clip_range_vf is None else model.clip_range_vf(1.0)
+    params = list(model.policy.parameters())
+
+    _clear(params)
+    reference = model._autograd_minibatch(batch, advantages, 0.1, clip_range_vf)
+    reference.backward()
+    expected = _grads(params)
+    _clear(params)
+    fast = model._plain_minibatch(net, net.inputs(data.observations)[index], batch, advantages, 0.1, clip_range_vf)
+    fast.backward()
+
+    _assert_grads_close(_grads(params), expected)
+    assert 0.0 < reference.clip_fraction.item() < 1.0  # both branches of the clipped objective are exercised
+    for name in ("approx_kl", "clip_fraction", "policy_loss", "value_loss", "entropy_loss"):
+        assert getattr(fast, name).item() == pytest.approx(getattr(reference, name).item(), rel=1e-5, abs=1e-7)
+
+
+@pytest.mark.parametrize("net_arch", [None, {"pi": [64, 64], "vf": [64, 64]}], ids=["shared-trunk", "separate"])
+def test_a2c_closed_form_gradients_equal_autograd(net_arch: dict[str, list[int]] | None):
+    model = A2C(
+        "MlpPolicy", "Pendulum-v1", seed=2, n_steps=32, policy_kwargs={"net_arch": net_arch} if net_arch else {}
+    )
+    model.learn(64)
+    net = model.plain_actor_critic()
+    assert net is not None
+    assert (net.trunk is not None) == (net_arch is None)
+    data = model.rollout_tensors()
+    params = list(model.policy.parameters())
+
+    _clear(params)
+    values, log_prob, entropy = model.policy.evaluate_actions(data.observations, data.actions)
+    assert entropy is not None
+    loss = (
+        -(data.advantages * log_prob).mean()
+        - model.ent_coef * entropy.mean()
+        + model.vf_coef * th.nn.functional.mse_loss(values.flatten(), data.returns)
+    )
+    loss.backward()
+    expected = _grads(params)
+    _clear(params)
+    policy_loss, value_loss, entropy_loss = model._plain_gradients(net, data, data.advantages)
+    _assert_grads_close(_grads(params), expected)
+    total = policy_loss + model.ent_coef * entropy_loss + model.vf_coef * value_loss
+    assert total.item() == pytest.approx(loss.item(), rel=1e-5)
+
+
+def test_trpo_closed_form_critic_regression_equals_autograd():
+    def critic_after_regression(fast: bool) -> list[th.Tensor]:
+        model = TRPO("MlpPolicy", "Pendulum-v1", seed=3, n_steps=256, batch_size=64, n_critic_updates=3)
+        model.learn(256)
+        if not fast:
+            model._plain_net = (model.policy, None)  # the cache says: no closed form, use autograd
+        th.manual_seed(0)  # the same minibatch permutations on both sides
+        model._update_critic(model.rollout_tensors())
+        return [p.detach().clone() for p in model.critic_params]
+
+    fast, reference = critic_after_regression(True), critic_after_regression(False)
+    for got, expected in zip(fast, reference, strict=True):
+        np.testing.assert_allclose(got.numpy(), expected.numpy(), rtol=1e-4, atol=1e-5)
+
+
+def test_structures_without_closed_form_train_through_autograd():
+    assert PPO("MlpPolicy", "CartPole-v1").plain_actor_critic() is None  # categorical
+    assert PPO("MlpPolicy", "Pendulum-v1", use_sde=True).plain_actor_critic() is None
+    assert A2C("MultiInputPolicy", "FetchReach-v4").plain_actor_critic() is None  # Dict observations
+    silu = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32, policy_kwargs={"activation_fn": th.nn.SiLU})
+    assert silu.plain_actor_critic() is None
+    before = [p.detach().clone() for p in silu.policy.parameters()]
+    silu.learn(64)
+    assert any(not th.equal(b, p) for b, p in zip(before, silu.policy.parameters(), strict=True))
+
+
+class _RecordSteps(BaseCallback):
+    """Keeps what SB3's collect_rollouts hands callbacks at every step."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.steps: list[dict[str, Any]] = []
+
+    def _on_step(self) -> bool:
+        keys = ("new_obs", "rewards", "dones", "infos", "actions")
+        self.steps.append({k: self.locals[k] for k in keys})
+        return True
+
+
+def test_rollout_buffer_equals_a_per_step_reference():
+    """Values, log-probabilities (from the sampler's noise), truncation bootstrap and GAE against SB3's
+    distribution objects and SB3's RolloutBuffer on the same rollout (Pendulum truncates every 200 steps)."""
+    n_envs, n_steps = 2, 300
+    env = make_vec_env("Pendulum-v1", n_envs=n_envs, seed=4)
+    model = PPO("MlpPolicy", env, seed=4, n_steps=n_steps, batch_size=100, gamma=0.97, gae_lambda=0.9)
+    model._setup_learn(n_steps * n_envs)
+    recorder = _RecordSteps()
+    recorder.init_callback(model)
+    assert model.collect_rollouts(model.env, recorder, model.rollout_buffer, n_steps)  # type: ignore[arg-type]
+    assert len(recorder.steps) == n_steps  # on_step at every step
+    buffer, policy = model.rollout_buffer, model.policy
+
+    obs = th.as_tensor(buffer.observations.reshape(-1, 3))
+    actions = th.as_tensor(buffer.actions.reshape(-1, 1))
+    with th.no_grad():
+        values, log_prob, _ = ActorCriticPolicy.evaluate_actions(policy, obs, actions)  # SB3's distribution objects
+    np.testing.assert_allclose(buffer.values.reshape(-1), values.numpy().reshape(-1), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(buffer.log_probs.reshape(-1), log_prob.numpy(), rtol=1e-5, atol=1e-5)
+
+    # truncation bootstrap and GAE as SB3 computes them, from the raw per-step data the callback saw
+    reference = RolloutBuffer(n_steps, model.observation_space, model.action_space, n_envs=n_envs, gamma=0.97)
+    reference.gae_lambda = 0.9
+    episode_starts = np.ones(n_envs, dtype=np.float32)
+    truncations = 0
+    for t, step in enumerate(recorder.steps):
+        rewards = np.array(step["rewards"], dtype=np.float32)
+        for i, done in enumerate(step["dones"]):
+            info = step["infos"][i]
+            if done and info.get("TimeLimit.truncated", False):
+                final = th.as_tensor(info["terminal_observation"][None])
+                with th.no_grad():
+                    rewards[i] += 0.97 * ActorCriticPolicy.predict_values(policy, final).item()
+                truncations += 1
+        reference.add(
+            buffer.observations[t],
+            buffer.actions[t],
+            rewards,
+            episode_starts,
+            th.as_tensor(buffer.values[t]),
+            th.as_tensor(buffer.log_probs[t]),
+        )
+        episode_starts = np.array(step["dones"], dtype=np.float32)
+    assert truncations == 2  # one per env, at step 200
+    with th.no_grad():
+        last_values = ActorCriticPolicy.predict_values(policy, th.as_tensor(recorder.steps[-1]["new_obs"]))
+    reference.compute_returns_and_advantage(last_values, np.array(recorder.steps[-1]["dones"]))
+    np.testing.assert_allclose(buffer.rewards, reference.rewards, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(buffer.advantages, reference.advantages, rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(buffer.returns, reference.returns, rtol=1e-5, atol=1e-4)
+
+
+def _step_both(env_id: str, steps: int, wrapper: Any = None) -> tuple[list[Any], list[Any]]:
+    def make() -> gym.Env:
+        env = gym.make(env_id)
+        return env if wrapper is None else wrapper(env)
+
+    results = []
+    for cls in (DummyVecEnv, LeanDummyVecEnv):
+        venv = cls([make, make])
+        venv.seed(7)
+        venv.action_space.seed(7)
+        out = [venv.reset()]
+        for _ in range(steps):
+            out.append(venv.step(np.stack([venv.action_space.sample() for _ in range(2)])))
+        results.append(out)
+    return results[0], results[1]
+
+
+@pytest.mark.parametrize("env_id", ["CartPole-v1", "Pendulum-v1"])  # terminations; truncations at 200
+def test_lean_dummy_vec_env_returns_what_dummy_vec_env_returns(env_id: str):
+    reference, lean = _step_both(env_id, 450)
+    np.testing.assert_array_equal(reference[0], lean[0])
+    ends = 0
+    for (obs, rew, done, infos), (obs2, rew2, done2, infos2) in zip(reference[1:], lean[1:], strict=True):
+        np.testing.assert_array_equal(obs, obs2)
+        np.testing.assert_array_equal(rew, rew2)
+        np.testing.assert_array_equal(done, done2)
+        for info, info2 in zip(infos, infos2, strict=True):
+            assert info.keys() == info2.keys()
+            assert info["TimeLimit.truncated"] == info2["TimeLimit.truncated"]
+            if "terminal_observation" in info:
+                np.testing.assert_array_equal(info["terminal_observation"], info2["terminal_observation"])
+                ends += 1
+    assert ends >= 4
+
+
+class _SameInfoDict(gym.Wrapper):
+    """An env that returns one dict object at every step (what SB3's deep copy guards against)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.info: dict[str, Any] = {}
+
+    def step(self, action: Any) -> Any:
+        obs, reward, terminated, truncated, _ = self.env.step(action)
+        self.info["step_reward"] = reward
+        return obs, reward, terminated, truncated, self.info
+
+
+def test_lean_dummy_vec_env_keeps_reused_info_dicts_apart():
+    _, lean = _step_both("Pendulum-v1", 200, wrapper=_SameInfoDict)  # lean[t]: step t's (obs, rew, done, infos)
+    first, last = lean[1][3][0], lean[200][3][0]
+    assert first is not last
+    assert first["step_reward"] != last["step_reward"]
+    assert "terminal_observation" in last  # step 200 truncates
+    assert all("terminal_observation" not in step[3][0] for step in lean[1:200])  # never leaks into others
+
+
+def test_rollout_sampler_log_probs_are_those_of_its_actions():
+    model = PPO("MlpPolicy", "HalfCheetah-v5", seed=5)
+    actor = model.policy.numpy_actor()
+    assert actor is not None
+    sampler = actor.rollout_sampler(n_steps=4, n_envs=3)
+    obs = np.stack([model.observation_space.sample() for _ in range(3)]).clip(-5, 5)
+    for t in range(4):
+        actions = sampler(obs)
+        with th.no_grad():
+            _, log_prob, _ = ActorCriticPolicy.evaluate_actions(model.policy, th.as_tensor(obs), th.as_tensor(actions))
+        np.testing.assert_allclose(sampler.log_probs[t], log_prob.numpy(), rtol=1e-5, atol=1e-5)
+    np.random.seed(0)  # noqa: NPY002  (the global generator is the one SB3 seeds)
+    first = actor.rollout_sampler(2, 3)(obs)
+    np.random.seed(0)  # noqa: NPY002
+    np.testing.assert_array_equal(actor.rollout_sampler(2, 3)(obs), first)
+
+
+@pytest.mark.parametrize("algo", [PPO, A2C, TRPO])
+def test_same_seed_gives_identical_parameters_on_the_fast_path(algo: type):
+    def train() -> list[th.Tensor]:
+        model = algo("MlpPolicy", "Pendulum-v1", seed=6, n_steps=128, **({} if algo is A2C else {"batch_size": 64}))
+        model.learn(256)
+        return [p.detach().clone() for p in model.policy.parameters()]
+
+    for a, b in zip(train(), train(), strict=True):
+        assert th.equal(a, b)
+
+
+def test_features_on_the_fast_path_subprocesses_progress_bar_and_callbacks():
+    env = make_vec_env("Pendulum-v1", n_envs=2, seed=8, vec_env_cls=SubprocVecEnv)
+    try:
+        model = PPO("MlpPolicy", env, seed=8, n_steps=64, batch_size=64)
+        recorder = _RecordSteps()
+        model.learn(256, callback=recorder, progress_bar=True)
+        assert model.num_timesteps == 256
+        assert len(recorder.steps) == 128
+        assert all(len(step["infos"]) == 2 for step in recorder.steps)
+    finally:
+        env.close()
