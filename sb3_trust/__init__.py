@@ -13,6 +13,8 @@ with contextlib.redirect_stderr(io.StringIO()):
     import gymnasium_robotics
 
 from sb3_trust.a2c import A2C
+from sb3_trust.common.non_finite import NonFiniteError
+from sb3_trust.common.vec_env import LeanDummyVecEnv
 from sb3_trust.ppo import PPO
 from sb3_trust.trpo import TRPO
 
@@ -20,4 +22,4 @@ gym.register_envs(gymnasium_robotics)
 
 __version__ = "0.1.0"
 
-__all__ = ["A2C", "PPO", "TRPO", "__version__"]
+__all__ = ["A2C", "PPO", "TRPO", "LeanDummyVecEnv", "NonFiniteError", "__version__"]

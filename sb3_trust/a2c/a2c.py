@@ -54,6 +54,9 @@ class A2C(TrustOnPolicyAlgorithm):
     :param sde_sample_freq: Sample a new gSDE noise matrix every n steps (-1: only at the rollout's start)
     :param rollout_buffer_class: Rollout buffer class to use. If ``None``, it will be automatically selected.
     :param rollout_buffer_kwargs: Keyword arguments to pass to the rollout buffer on creation
+    :param non_finite: What a NaN or inf in an observation or reward does: ``"raise"`` stops training with an
+        error naming the env, the time step and the field; ``"skip"`` leaves the transition out of training,
+        ends its episode and resets that env (see :mod:`sb3_trust.common.non_finite`)
     :param stats_window_size: Window size for the rollout logging (episodes averaged)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
@@ -84,6 +87,7 @@ class A2C(TrustOnPolicyAlgorithm):
         sde_sample_freq: int = -1,
         rollout_buffer_class: type[RolloutBuffer] | None = None,
         rollout_buffer_kwargs: dict[str, Any] | None = None,
+        non_finite: str = "raise",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -119,7 +123,7 @@ class A2C(TrustOnPolicyAlgorithm):
             supported_action_spaces=(spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary),
         )
         self.normalize_advantage = normalize_advantage
-        self._validate_common(None, normalize_advantage)
+        self._validate_common(None, normalize_advantage, non_finite)
         if _init_setup_model:
             self._setup_model()
 
@@ -145,13 +149,11 @@ class A2C(TrustOnPolicyAlgorithm):
             loss.backward()
         else:  # the closed form overwrites every gradient: nothing to zero
             policy_loss, value_loss, entropy_loss = self._plain_gradients(fast, data, advantages)
-        if self.max_grad_norm is not None:
-            if fast is None:
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm, foreach=True)
-            else:
-                fast.clip_gradients(self.max_grad_norm)
-        self.policy.optimizer.step()
-        self._n_updates += 1
+        parameters = list(self.policy.parameters())
+        self._non_finite_steps.start_update()
+        if self._gradient_step(self.policy.optimizer, parameters, self.max_grad_norm, fast):
+            self._n_updates += 1
+        self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
 
         buffer = self.rollout_buffer
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -105,7 +105,7 @@ class PlainActorCritic:
         self.actor: PlainMLP | None = actor
         self.critic = critic
         self.parameters = [p for p in policy.parameters() if p.requires_grad]
-        # every parameter's gradient is a view of one flat buffer: clipping is one norm and one product
+        # every parameter's gradient is a view of one flat buffer: its norm and clipping are one operation each
         self.flat_grad = th.zeros(sum(p.numel() for p in self.parameters), device=policy.device)
         self._grad_views: list[th.Tensor] = []
         offset = 0
@@ -118,11 +118,6 @@ class PlainActorCritic:
         for p, view in zip(self.parameters, self._grad_views, strict=True):
             if p.grad is not view:
                 p.grad = view
-
-    def clip_gradients(self, max_norm: float) -> None:
-        """``torch.nn.utils.clip_grad_norm_`` over all parameters, on the flat gradient."""
-        norm = th.linalg.vector_norm(self.flat_grad)
-        self.flat_grad.mul_(th.clamp(max_norm / (norm + 1e-6), max=1.0))
 
     @classmethod
     def build(cls, policy: ActorCriticPolicy) -> PlainActorCritic | None:

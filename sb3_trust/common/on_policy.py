@@ -25,15 +25,23 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.utils import obs_as_tensor
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, VecNormalize
 from stable_baselines3.common.vec_env.patch_gym import _patch_env
 from torch import nn
 
 from sb3_trust.common.advantages import compute_gae
 from sb3_trust.common.distributions import fisher_outputs
 from sb3_trust.common.fast_mlp import PlainActorCritic
+from sb3_trust.common.non_finite import (
+    NON_FINITE_CHOICES,
+    NonFiniteError,
+    NonFiniteSteps,
+    all_finite,
+    env_name,
+    non_finite_entries,
+)
 from sb3_trust.common.policies import TrustActorCriticPolicy
-from sb3_trust.common.validation import check_number
+from sb3_trust.common.validation import check_choice, check_number
 from sb3_trust.common.vec_env import LeanDummyVecEnv, vec_env_stepper
 
 # rows per batched forward pass at the end of a rollout (bounds memory for large n_steps * n_envs)
@@ -145,8 +153,12 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             env = LeanDummyVecEnv([lambda: single])
         return OnPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
 
-    def _validate_common(self, batch_size: int | None, normalize_advantage: bool) -> None:
+    def _validate_common(self, batch_size: int | None, normalize_advantage: bool, non_finite: str = "raise") -> None:
         """Checks shared by all three algorithms; run in ``__init__`` before any environment step."""
+        check_choice("non_finite", non_finite, NON_FINITE_CHOICES)
+        self.non_finite = non_finite
+        self._non_finite_steps = NonFiniteSteps(type(self).__name__)
+        self._skipped_rows: np.ndarray | None = None
         check_number("n_steps", self.n_steps, low=1, integer=True)
         check_number("gamma", self.gamma, low=0.0, high=1.0)
         check_number("gae_lambda", self.gae_lambda, low=0.0, high=1.0)
@@ -170,7 +182,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         return cached[1]
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_plain_net"]
+        return [*super()._excluded_save_params(), "_plain_net", "_non_finite_steps", "_skipped_rows"]
 
     # --- collection --------------------------------------------------------------------------------------
 
@@ -201,6 +213,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         is_box = isinstance(self.action_space, spaces.Box)
         low, high = (self.action_space.low, self.action_space.high) if is_box else (0.0, 0.0)  # type: ignore[attr-defined]
         truncated_final_obs: list[tuple[int, int, Any]] = []
+        # transitions left out of training (non_finite="skip"): rows (step, env)
+        skipped = np.zeros((n_rollout_steps, env.num_envs), dtype=bool)
 
         step_env = vec_env_stepper(env)
         new_obs: Any = self._last_obs
@@ -221,6 +235,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
 
             new_obs, rewards, dones, infos = step_env(clipped_actions)
             self.num_timesteps += env.num_envs
+            if not all_finite(new_obs, rewards):
+                self._non_finite_transitions(env, step, new_obs, rewards, dones, skipped, truncated_final_obs)
 
             callback.update_locals(locals())
             if not callback.on_step():
@@ -231,18 +247,93 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             if dones.any():
                 for idx in np.flatnonzero(dones):
                     info = infos[idx]
-                    if info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
-                        truncated_final_obs.append((step, int(idx), info["terminal_observation"]))
+                    final_obs = info.get("terminal_observation")
+                    if final_obs is None or not info.get("TimeLimit.truncated", False) or skipped[step, idx]:
+                        continue
+                    if not all_finite(final_obs, np.zeros(1)):  # its value would bootstrap the return
+                        self._non_finite_final_observation(env, step, int(idx), skipped)
+                        continue
+                    truncated_final_obs.append((step, int(idx), final_obs))
             self._last_obs = new_obs
             self._last_episode_starts = dones
 
         rollout_buffer.pos = rollout_buffer.buffer_size
         rollout_buffer.full = True
+        self._skipped_rows = skipped.reshape(-1) if skipped.any() else None
+        if self.non_finite == "skip":
+            self.logger.record("rollout/skipped_transitions", int(skipped.sum()))
         self._finish_rollout(
             rollout_buffer, new_obs, dones, truncated_final_obs, log_probs=getattr(sample_actions, "log_probs", None)
         )
         callback.update_locals(locals())
         callback.on_rollout_end()
+        return True
+
+    def _non_finite_transitions(
+        self,
+        env: VecEnv,
+        step: int,
+        new_obs: Any,
+        rewards: np.ndarray,
+        dones: np.ndarray,
+        skipped: np.ndarray,
+        truncated_final_obs: list[tuple[int, int, Any]],
+    ) -> None:
+        """A step returned NaN or inf: raise, or (``non_finite="skip"``) leave its transitions out of training,
+        end their episodes at the last finite observation and reset their environments (in place)."""
+        for idx, (field, value) in non_finite_entries(new_obs, rewards).items():
+            if self.non_finite == "raise":
+                raise NonFiniteError(
+                    f"{env_name(env, idx)} (env {idx} of {env.num_envs}) returned {value} in its {field} at time "
+                    f"step {self.num_timesteps}; pass non_finite='skip' to leave such transitions out of training"
+                )
+            skipped[step, idx] = True
+            rewards[idx] = 0.0
+            if not self._last_episode_starts[idx]:  # type: ignore[index]
+                # the episode ends at the last finite observation: bootstrap the step before it with its value
+                self._last_episode_starts[idx] = True  # type: ignore[index]
+                if step > 0:
+                    last = self._last_obs
+                    final = {k: v[idx] for k, v in last.items()} if isinstance(last, dict) else last[idx]  # type: ignore[index]
+                    truncated_final_obs.append((step - 1, idx, final))
+            reset_obs = _reset_env(env, idx)
+            if isinstance(new_obs, dict):
+                for key, value in new_obs.items():
+                    value[idx] = reset_obs[key]
+            else:
+                new_obs[idx] = reset_obs
+            dones[idx] = True
+
+    def _non_finite_final_observation(self, env: VecEnv, step: int, idx: int, skipped: np.ndarray) -> None:
+        if self.non_finite == "raise":
+            raise NonFiniteError(
+                f"{env_name(env, idx)} (env {idx} of {env.num_envs}) returned NaN or inf in the final observation "
+                f"of an episode cut by its time limit at time step {self.num_timesteps}; pass non_finite='skip' to "
+                "leave such transitions out of training"
+            )
+        skipped[step, idx] = True  # no bootstrap from it: the transition is left out
+
+    def _gradient_step(
+        self,
+        optimizer: th.optim.Optimizer,
+        parameters: list[nn.Parameter],
+        max_grad_norm: float | None,
+        fast: PlainActorCritic | None = None,
+    ) -> bool:
+        """Clip the gradients (``max_grad_norm``) and step ``optimizer``, unless the gradient norm is NaN or inf:
+        then the step is discarded and counted (see :mod:`sb3_trust.common.non_finite`). True if stepped."""
+        if fast is not None:
+            norm = th.linalg.vector_norm(fast.flat_grad)
+        else:
+            norm = th.nn.utils.get_total_norm([p.grad for p in parameters if p.grad is not None], foreach=True)
+        if not self._non_finite_steps.accept(norm.item()):
+            return False
+        if max_grad_norm is not None:
+            if fast is not None:
+                fast.flat_grad.mul_(th.clamp(max_grad_norm / (norm + 1e-6), max=1.0))
+            else:
+                th.nn.utils.clip_grads_with_norm_(parameters, max_grad_norm, norm, foreach=True)
+        optimizer.step()
         return True
 
     def _store(self, buffer: RolloutBuffer, step: int, actions: np.ndarray, rewards: np.ndarray) -> None:
@@ -337,7 +428,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         def flat(array: np.ndarray) -> th.Tensor:
             return th.as_tensor(array.reshape(-1), device=self.device)
 
-        return RolloutTensors(
+        tensors = RolloutTensors(
             observations=_flat_obs(buffer.observations, self.device),
             actions=self._actions_tensor(buffer.actions.reshape(-1, *buffer.actions.shape[2:])),
             old_values=flat(buffer.values),
@@ -345,6 +436,10 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             advantages=flat(buffer.advantages),
             returns=flat(buffer.returns),
         )
+        skipped = getattr(self, "_skipped_rows", None)
+        if skipped is not None and len(skipped) == len(tensors):
+            tensors = tensors.rows(th.as_tensor(np.flatnonzero(~skipped), device=self.device))
+        return tensors
 
 
 def _action_sampler(
@@ -372,3 +467,24 @@ def _action_sampler(
             return torch_sample(obs_as_tensor(obs, device)).cpu().numpy()
 
     return sample
+
+
+def _reset_env(env: VecEnv, idx: int) -> Any:
+    """Reset environment ``idx`` of ``env`` alone and return its first observation as ``env.step`` would
+    (normalized by a ``VecNormalize`` in the chain); other observation-changing wrappers cannot be reset this way."""
+    normalizers = []
+    inner: VecEnv = env
+    while isinstance(inner, VecEnvWrapper):
+        if isinstance(inner, VecNormalize):
+            normalizers.append(inner)
+        elif not isinstance(inner, VecMonitor):
+            raise NonFiniteError(
+                f"non_finite='skip' cannot reset one environment through {type(inner).__name__}; use "
+                "non_finite='raise', or a VecEnv without it"
+            )
+        inner = inner.venv
+    result = env.env_method("reset", indices=[idx])[0]
+    obs = result[0] if isinstance(result, tuple) else result  # gymnasium: (obs, info)
+    for normalizer in reversed(normalizers):
+        obs = normalizer.normalize_obs(obs)
+    return obs

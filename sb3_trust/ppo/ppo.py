@@ -68,6 +68,9 @@ class PPO(TrustOnPolicyAlgorithm):
     :param critic_learning_rate: A separate learning rate (constant or schedule) for the critic's parameters;
         ``None`` (default): the critic uses ``learning_rate``. Parameters shared by actor and critic take the
         actor's rate.
+    :param non_finite: What a NaN or inf in an observation or reward does: ``"raise"`` stops training with an
+        error naming the env, the time step and the field; ``"skip"`` leaves the transition out of training,
+        ends its episode and resets that env (see :mod:`sb3_trust.common.non_finite`)
     :param stats_window_size: Window size for the rollout logging (episodes averaged)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
@@ -105,6 +108,7 @@ class PPO(TrustOnPolicyAlgorithm):
         target_kl: float | None = None,
         desired_kl: float | None = None,
         critic_learning_rate: float | Schedule | None = None,
+        non_finite: str = "raise",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -153,7 +157,7 @@ class PPO(TrustOnPolicyAlgorithm):
         self.target_kl = target_kl
         self.desired_kl = desired_kl
         self.critic_learning_rate = critic_learning_rate
-        self._validate_common(batch_size, normalize_advantage)
+        self._validate_common(batch_size, normalize_advantage, non_finite)
         if _init_setup_model:
             self._setup_model()
 
@@ -202,6 +206,7 @@ class PPO(TrustOnPolicyAlgorithm):
         clip_range = self.clip_range(progress)  # type: ignore[operator]
         clip_range_vf = None if self.clip_range_vf is None else self.clip_range_vf(progress)  # type: ignore[operator]
 
+        self._non_finite_steps.start_update()
         data = self.rollout_tensors()
         advantages = data.advantages
         if self.normalize_advantage:
@@ -248,12 +253,8 @@ class PPO(TrustOnPolicyAlgorithm):
                 if fast is None:
                     self.policy.optimizer.zero_grad(set_to_none=True)
                 step.backward()  # the closed form overwrites every gradient: nothing to zero
-                if self.max_grad_norm is not None:
-                    if fast is None:
-                        th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm, foreach=True)
-                    else:
-                        fast.clip_gradients(self.max_grad_norm)
-                self.policy.optimizer.step()
+                if not self._gradient_step(self.policy.optimizer, parameters, self.max_grad_norm, fast):
+                    continue  # NaN or inf gradient: discarded (and counted)
                 gradient_steps += 1
                 if self.desired_kl is not None:
                     self._adapt_learning_rate(approx_kl)
@@ -271,6 +272,7 @@ class PPO(TrustOnPolicyAlgorithm):
         self.logger.record("train/value_loss", _mean(value_losses))
         self.logger.record("train/approx_kl", _mean(approx_kls))
         self.logger.record("train/clip_fraction", _mean(clip_fractions))
+        self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
         self.logger.record("train/n_epochs", gradient_steps / batches_per_epoch)
         self.logger.record(
             "train/explained_variance",

@@ -75,6 +75,9 @@ class TRPO(TrustOnPolicyAlgorithm):
         ``target_kl`` and ``cg_damping`` multiplied by ``d`` takes exactly the steps of ``"mean"``.
     :param fisher_vector_product: ``"analytic"`` (closed-form Fisher metric of the distribution and
         forward-mode Jacobian products, no double backpropagation) or ``"double_backprop"`` (through the KL)
+    :param non_finite: What a NaN or inf in an observation or reward does: ``"raise"`` stops training with an
+        error naming the env, the time step and the field; ``"skip"`` leaves the transition out of training,
+        ends its episode and resets that env (see :mod:`sb3_trust.common.non_finite`)
     :param stats_window_size: Window size for the rollout logging (episodes averaged)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
@@ -114,6 +117,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         ent_coef: float = 0.0,
         kl_action_reduction: str = "mean",
         fisher_vector_product: str = "analytic",
+        non_finite: str = "raise",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -168,7 +172,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         self.sub_sampling_factor = sub_sampling_factor
         self.fisher_vector_product = fisher_vector_product
         self.kl_action_reduction = kl_action_reduction
-        self._validate_common(batch_size, normalize_advantage)
+        self._validate_common(batch_size, normalize_advantage, non_finite)
         if _init_setup_model:
             self._setup_model()
 
@@ -191,6 +195,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         """One TRPO update of the actor, then ``n_critic_updates`` epochs of critic regression."""
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
+        self._non_finite_steps.start_update()
         data = self.rollout_tensors()
         stats = self._update_actor(data)
         value_losses = self._update_critic(data)
@@ -209,6 +214,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         )
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+        self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
 
     def _surrogate(self, data: RolloutTensors, advantages: th.Tensor) -> tuple[th.Tensor, Distribution]:
@@ -230,6 +236,9 @@ class TRPO(TrustOnPolicyAlgorithm):
 
         objective, _ = self._surrogate(data, advantages)
         policy_gradient = flatten(th.autograd.grad(objective, actor_params))
+        stats = {"kl": 0.0, "improvement": 0.0, "objective": objective.item(), "success": 0.0, "cg_residual": 0.0}
+        if not self._non_finite_steps.accept(float(th.linalg.vector_norm(policy_gradient)), "policy gradient"):
+            return {**stats, "steps": 0.0}  # discarded: the actor stays as it was
 
         fvp_data = data if self.sub_sampling_factor == 1 else data.rows(slice(None, None, self.sub_sampling_factor))
         fvp, _ = make_fisher_vector_product(
@@ -246,7 +255,6 @@ class TRPO(TrustOnPolicyAlgorithm):
         max_step = float(np.sqrt(2.0 * self.target_kl / max(s_f_s, 1e-12)))
 
         original = flatten(actor_params).detach().clone()
-        stats = {"kl": 0.0, "improvement": 0.0, "objective": objective.item(), "success": 0.0}
         stats["cg_residual"] = cg_residual
         stats["steps"] = float(self.line_search_max_iter)
         with th.no_grad():
@@ -298,8 +306,10 @@ class TRPO(TrustOnPolicyAlgorithm):
                     # gradients reach only the critic's parameters: a parameter shared with the actor is
                     # moved by the trust-region step alone
                     value_loss.backward(inputs=self.critic_params)
-                self.policy.optimizer.step()
-                value_losses.append(value_loss.item())
+                if self._gradient_step(
+                    self.policy.optimizer, self.critic_params, None, fast if inputs is not None else None
+                ):
+                    value_losses.append(value_loss.item())
         return value_losses
 
     def set_parameters(
