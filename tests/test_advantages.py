@@ -111,3 +111,22 @@ def test_rollout_bootstraps_truncation_but_not_termination(terminate: bool):
     else:
         np.testing.assert_allclose(buffer.rewards[:, 0], [1, 1, 2, 1, 1, 2])
         np.testing.assert_allclose(buffer.advantages[:, 0], np.zeros(6), atol=1e-6)
+
+
+def test_scan_equals_the_step_by_step_recurrence_on_long_rollouts():
+    # the straightforward loop the scan replaces, on 2048 steps x 3 envs with random episode boundaries
+    rng = np.random.default_rng(0)
+    rewards = rng.normal(size=(2048, 3)).astype(np.float32)
+    values = rng.normal(size=(2048, 3)).astype(np.float32)
+    episode_starts = (rng.random((2048, 3)) < 0.01).astype(np.float32)
+    last_values, last_dones = rng.normal(size=3).astype(np.float32), np.array([0.0, 1.0, 0.0])
+    expected = np.zeros((2048, 3))
+    next_value, next_non_terminal, gae = last_values.astype(np.float64), 1.0 - last_dones, np.zeros(3)
+    for t in reversed(range(2048)):
+        delta = rewards[t] + 0.99 * next_value * next_non_terminal - values[t]
+        gae = delta + 0.99 * 0.95 * next_non_terminal * gae
+        expected[t] = gae
+        next_value, next_non_terminal = values[t], 1.0 - episode_starts[t]
+    advantages, returns = compute_gae(rewards, values, episode_starts, last_values, last_dones, 0.99, 0.95)
+    np.testing.assert_allclose(advantages, expected, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(returns, expected + values, rtol=1e-5, atol=1e-5)

@@ -26,17 +26,30 @@ def compute_gae(
 
     :return: ``(advantages, returns)`` with ``returns = advantages + values``, both float32 ``(T, N)``
     """
-    n_steps = rewards.shape[0]
-    advantages = np.zeros_like(rewards, dtype=np.float32)
-    next_values = np.asarray(last_values, dtype=np.float32)
-    next_non_terminal = 1.0 - np.asarray(last_dones, dtype=np.float32)
-    last_gae = np.zeros_like(next_values)
-    for t in reversed(range(n_steps)):
-        # delta_t = r_t + gamma * V(s_{t+1}) * [s_{t+1} in the same episode] - V(s_t)
-        delta = rewards[t] + gamma * next_values * next_non_terminal - values[t]
-        # A_t = delta_t + gamma * lambda * A_{t+1}, cut at episode boundaries
-        last_gae = delta + gamma * gae_lambda * next_non_terminal * last_gae
-        advantages[t] = last_gae
-        next_values = values[t]
-        next_non_terminal = 1.0 - episode_starts[t]
+    rewards = np.asarray(rewards, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    # [s_{t+1} in the same episode as s_t], and V(s_{t+1}) (the last values after the final step)
+    next_non_terminal = np.concatenate([1.0 - episode_starts[1:], 1.0 - np.asarray(last_dones)[None]])
+    next_values = np.concatenate([values[1:], np.asarray(last_values, dtype=np.float64).reshape(1, -1)])
+    # delta_t = r_t + gamma * V(s_{t+1}) * [same episode] - V(s_t), all steps at once
+    deltas = rewards + gamma * next_values * next_non_terminal - values
+    # A_t = delta_t + gamma * lambda * [same episode] * A_{t+1}: a linear recurrence, solved by a scan
+    advantages = discounted_scan(deltas, gamma * gae_lambda * next_non_terminal).astype(np.float32)
     return advantages, advantages + values.astype(np.float32)
+
+
+def discounted_scan(terms: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    """``y_t = terms_t + factors_t * y_{t+1}`` for ``t = T-1 .. 0`` with ``y_T = 0``, along axis 0.
+
+    A Python loop over ``T`` steps costs microseconds per step; the recurrence is associative in the pairs
+    ``(factor, term)``, so log2(T) whole-array passes (a Hillis-Steele scan, from the end) give the same values
+    up to the order of float64 additions.
+    """
+    y = terms[::-1].copy()
+    f = factors[::-1].copy()
+    shift = 1
+    while shift < len(y):
+        y[shift:] = y[shift:] + f[shift:] * y[:-shift]
+        f[shift:] = f[shift:] * f[:-shift]
+        shift *= 2
+    return y[::-1]

@@ -341,8 +341,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             for key, value in self._last_obs.items():  # type: ignore[union-attr]
                 buffer.observations[key][step] = value.reshape(buffer.observations[key][step].shape)
         else:
-            buffer.observations[step] = np.reshape(self._last_obs, buffer.observations[step].shape)  # type: ignore[arg-type]
-        buffer.actions[step] = actions.reshape(buffer.actions[step].shape)
+            _assign(buffer.observations[step], self._last_obs)  # type: ignore[arg-type]
+        _assign(buffer.actions[step], actions)
         buffer.rewards[step] = rewards
         buffer.episode_starts[step] = self._last_episode_starts
 
@@ -488,3 +488,8 @@ def _reset_env(env: VecEnv, idx: int) -> Any:
     for normalizer in reversed(normalizers):
         obs = normalizer.normalize_obs(obs)
     return obs
+
+
+def _assign(target: np.ndarray, value: np.ndarray) -> None:
+    """``target[...] = value``, reshaped when the shapes differ (Discrete observations arrive as ``(n_envs,)``)."""
+    target[...] = value if value.shape == target.shape else value.reshape(target.shape)
