@@ -369,18 +369,24 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         # time-limit truncations (values only; their actions are placeholders and their log-probabilities unused).
         n_rows, n_envs = buffer.buffer_size * buffer.n_envs, buffer.n_envs
         obs = _rows_to_evaluate(buffer.observations, last_obs, [o for _, _, o in truncated_final_obs])
-        flat_actions = buffer.actions.reshape(n_rows, *buffer.actions.shape[2:])
-        padding = np.zeros((n_envs + len(truncated_final_obs), *flat_actions.shape[1:]), dtype=flat_actions.dtype)
-        actions = self._actions_tensor(np.concatenate([flat_actions, padding]))
-        values = th.empty(len(actions))
-        evaluated_log_probs = th.empty(len(actions))
+        n_evaluated = n_rows + n_envs + len(truncated_final_obs)
+        actions = None
+        if log_probs is None:
+            flat_actions = buffer.actions.reshape(n_rows, *buffer.actions.shape[2:])
+            padding = np.zeros((n_evaluated - n_rows, *flat_actions.shape[1:]), dtype=flat_actions.dtype)
+            actions = self._actions_tensor(np.concatenate([flat_actions, padding]))
+        values = th.empty(n_evaluated)
+        evaluated_log_probs = th.empty(n_evaluated)
+        fast = self.plain_actor_critic()
         with th.no_grad():
-            for start in range(0, len(actions), _EVAL_CHUNK):
+            for start in range(0, n_evaluated, _EVAL_CHUNK):
                 stop = start + _EVAL_CHUNK
                 chunk_obs = _flat_obs_rows(obs, start, stop, self.device)
-                if log_probs is None:
+                if actions is not None:
                     chunk_values, chunk_log_prob, _ = policy.evaluate_actions(chunk_obs, actions[start:stop])
                     evaluated_log_probs[start:stop] = chunk_log_prob.cpu()
+                elif fast is not None:  # the critic's closed-form pass: no module-call overhead
+                    chunk_values = fast.forward(fast.inputs(chunk_obs), actor=False).values  # type: ignore[arg-type]
                 else:
                     chunk_values = policy.predict_values(chunk_obs)
                 values[start:stop] = chunk_values.flatten().cpu()

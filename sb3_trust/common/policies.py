@@ -92,6 +92,8 @@ class NumpyGaussianActor:
     """
 
     def __init__(self, policy: TrustActorCriticPolicy, trunk: nn.Sequential) -> None:
+        self._viewed: list[th.Tensor] = []
+        _view = self._view
         self.layers: list[tuple[np.ndarray, np.ndarray, Callable[[np.ndarray], np.ndarray] | None]] = []
         modules = list(trunk)
         for i, module in enumerate(modules):
@@ -108,6 +110,16 @@ class NumpyGaussianActor:
         self.obs_mean = None if rms is None else _view(rms._mean32)
         self.obs_inv_std = None if rms is None else _view(rms._inv_std32)
         self.clip = policy.clip_observations
+        self._sources = [(t, t.data_ptr()) for t in self._viewed]
+
+    def views_valid(self) -> bool:
+        """True while every viewed tensor keeps the storage the views were taken from."""
+        return all(tensor.data_ptr() == pointer for tensor, pointer in self._sources)
+
+    def _view(self, tensor: th.Tensor) -> np.ndarray:
+        """A NumPy view (no copy) of a CPU tensor's current values, remembered for :meth:`views_valid`."""
+        self._viewed.append(tensor)
+        return tensor.detach().numpy()
 
     @classmethod
     def build(cls, policy: TrustActorCriticPolicy) -> NumpyGaussianActor | None:
@@ -163,11 +175,6 @@ class RolloutSampler:
         actions = self.actor.mean(obs)
         actions += next(self._scaled_noise)
         return actions
-
-
-def _view(tensor: th.Tensor) -> np.ndarray:
-    """A NumPy view (no copy) of a CPU tensor's current values."""
-    return tensor.detach().numpy()
 
 
 class TrustActorCriticPolicy(ActorCriticPolicy):
@@ -240,8 +247,14 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
     def set_training_mode(self, mode: bool) -> None:
         # SB3 switches modes twice per update (collection, training); walking every submodule costs ~0.4 ms
         # per switch, a quarter of an A2C update. Skip the walk when the mode is already set.
+        # Switching walks every submodule through nn.Module.train's recursion; the module list is fixed after
+        # construction, so it is collected once and the flags set directly (same result as train(mode)).
         if self.training != mode:
-            super().set_training_mode(mode)
+            modules = self.__dict__.get("_all_modules")
+            if modules is None:
+                modules = self.__dict__["_all_modules"] = list(self.modules())
+            for module in modules:
+                module.training = mode
 
     # --- normalization ----------------------------------------------------------------------------------
 
@@ -298,8 +311,16 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         return trunk
 
     def numpy_actor(self) -> NumpyGaussianActor | None:
-        """A NumPy evaluation of the actor for rollout steps, when the policy has the plain structure."""
-        return NumpyGaussianActor.build(self)
+        """A NumPy evaluation of the actor for rollout steps, when the policy has the plain structure.
+
+        Cached: the actor holds views of the parameters, valid as long as each parameter keeps its storage
+        (optimizers and ``load_state_dict`` write in place); a parameter given new storage rebuilds it."""
+        cached = self.__dict__.get("_numpy_actor")
+        if cached is not None and cached.views_valid():
+            return cached
+        actor = NumpyGaussianActor.build(self)
+        self.__dict__["_numpy_actor"] = actor
+        return actor
 
     def sample_actions(self, obs: PyTorchObs) -> th.Tensor:
         """Stochastic actions from the actor alone (no critic pass), as used during rollout collection."""
