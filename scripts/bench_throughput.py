@@ -40,7 +40,7 @@ import torch as th
 from _machine import cpu_model, git_commit  # scripts/_machine.py, beside this script
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 import sb3_trust
 
@@ -116,8 +116,8 @@ Measure = Callable[[], tuple[int, float]]  # -> (steps, seconds)
 # --- measurements -----------------------------------------------------------------------------------------
 
 
-def vec_env(env_id: str, n_envs: int, seed: int) -> VecEnv:
-    return make_vec_env(env_id, n_envs=n_envs, seed=seed, vec_env_cls=DummyVecEnv)
+def vec_env(env_id: str, n_envs: int, seed: int, subprocesses: bool = False) -> VecEnv:
+    return make_vec_env(env_id, n_envs=n_envs, seed=seed, vec_env_cls=SubprocVecEnv if subprocesses else DummyVecEnv)
 
 
 def close(model: BaseAlgorithm) -> None:
@@ -222,12 +222,13 @@ class Group:
     runs: dict[str, list[float]] = field(default_factory=dict)  # key -> steps/s per repeat (nan: failed)
 
 
-def sb3_ppo(env_id: str, seed: int, n_envs: int = 1) -> BaseAlgorithm:
-    return stable_baselines3.PPO("MlpPolicy", vec_env(env_id, n_envs, seed), seed=seed, device="cpu", **SB3_PPO_SPEC)
+def sb3_ppo(env_id: str, seed: int, n_envs: int = 1, subprocesses: bool = False) -> BaseAlgorithm:
+    env = vec_env(env_id, n_envs, seed, subprocesses)
+    return stable_baselines3.PPO("MlpPolicy", env, seed=seed, device="cpu", **SB3_PPO_SPEC)
 
 
-def our_ppo(env_id: str, seed: int, n_envs: int = 1) -> BaseAlgorithm:
-    return sb3_trust.PPO("MlpPolicy", vec_env(env_id, n_envs, seed), seed=seed, device="cpu")
+def our_ppo(env_id: str, seed: int, n_envs: int = 1, subprocesses: bool = False) -> BaseAlgorithm:
+    return sb3_trust.PPO("MlpPolicy", vec_env(env_id, n_envs, seed, subprocesses), seed=seed, device="cpu")
 
 
 def contrib_trpo(env_id: str, seed: int) -> BaseAlgorithm:
@@ -280,8 +281,9 @@ def build_group(case: str, env_id: str, args: argparse.Namespace) -> Group:
         budget = timesteps if timesteps is not None else default_timesteps
         return measure_learn(partial(factory, env_id, seed, **kwargs), budget, DEFAULT_ROLLOUTS, warmup)
 
-    def collect(factory: Callable[..., BaseAlgorithm], n_envs: int) -> Measure:
-        return measure_collection(partial(factory, env_id, seed, n_envs=n_envs), timesteps, DEFAULT_ROLLOUTS, warmup)
+    def collect(factory: Callable[..., BaseAlgorithm], n_envs: int, subprocesses: bool = False) -> Measure:
+        model = partial(factory, env_id, seed, n_envs=n_envs, subprocesses=subprocesses)
+        return measure_collection(model, timesteps, DEFAULT_ROLLOUTS, warmup)
 
     if case == "ppo-spec":
         return Group(
@@ -338,6 +340,8 @@ def build_group(case: str, env_id: str, args: argparse.Namespace) -> Group:
                 "ours": collect(our_ppo, 1),
                 f"sb3-{n}": collect(sb3_ppo, n),
                 f"ours-{n}": collect(our_ppo, n),
+                f"sb3-sub{n}": collect(sb3_ppo, n, subprocesses=True),
+                f"ours-sub{n}": collect(our_ppo, n, subprocesses=True),
             },
             [
                 Row("collect_rollouts (PPO spec net), 1 env", "ours", "SB3 PPO collect_rollouts, 1 env", "sb3"),
@@ -350,6 +354,13 @@ def build_group(case: str, env_id: str, args: argparse.Namespace) -> Group:
                 ),
                 Row(f"collect_rollouts, {n} envs", f"ours-{n}", "ours, 1 env (scaling)", "ours"),
                 Row(f"collect_rollouts, {n} envs", f"ours-{n}", "raw env.step, 1 env", "raw"),
+                Row(
+                    f"collect_rollouts, {n} envs (SubprocVecEnv)",
+                    f"ours-sub{n}",
+                    f"SB3 PPO collect_rollouts, {n} envs (SubprocVecEnv)",
+                    f"sb3-sub{n}",
+                ),
+                Row(f"collect_rollouts, {n} envs (SubprocVecEnv)", f"ours-sub{n}", "ours, 1 env (scaling)", "ours"),
             ],
         )
     if case == "fvp":
