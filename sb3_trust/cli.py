@@ -1,14 +1,18 @@
 """The ``sb3-trust`` command line: parse, print, exit codes (the work is done in :mod:`sb3_trust.training`).
 
-Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anything else.
+Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anything else; a run stopped by a
+signal exits as the shell reports a process ended by it, 128 + the signal's number (130 SIGINT, 143 SIGTERM),
+after saving a checkpoint, with one line on stderr saying how to resume.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shlex
+import signal
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -16,9 +20,22 @@ from dataclasses import asdict
 import torch as th
 
 from sb3_trust.arguments import Parser, add_overrides_argument, non_negative_int, positive_int
+from sb3_trust.common.checkpoints import read_checkpoint_state
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
-from sb3_trust.training import ALGORITHMS, DEFAULT_N_TIMESTEPS, VEC_ENVS, evaluate_zip, resolve_run_config, train
+from sb3_trust.training import (
+    ALGORITHMS,
+    DEFAULT_KEEP_CHECKPOINTS,
+    DEFAULT_N_EVAL_EPISODES,
+    DEFAULT_N_TIMESTEPS,
+    VEC_ENVS,
+    RunInterrupted,
+    TrainResult,
+    evaluate_zip,
+    resolve_run_config,
+    resume,
+    train,
+)
 from sb3_trust.tuning.cli import add_tune_arguments, run_tune
 
 PROG = "sb3-trust"
@@ -35,11 +52,13 @@ def build_parser() -> argparse.ArgumentParser:
             "Train a model. Hyperparameters, lowest precedence first: the algorithm's defaults, --preset, the "
             "--config entry for the env (or its 'default'), -p overrides. Writes model.zip, config.yml (the "
             "resolved hyperparameters; pass it to --config to reproduce the run), command.txt, progress.csv, "
-            "episodes.csv, learning_curve.png and evaluation.json into --output."
+            "episodes.csv, learning_curve.png and evaluation.json into --output. With --checkpoint-every, "
+            "checkpoints/ too. SIGINT (Ctrl-C) and SIGTERM save a checkpoint and exit (status 130 / 143); "
+            "--resume DIR continues a run from its newest complete checkpoint."
         ),
     )
-    train_parser.add_argument("--algo", required=True, choices=list(ALGORITHMS), help="the algorithm")
-    train_parser.add_argument("--env", required=True, metavar="ENV_ID", help="gymnasium environment id")
+    train_parser.add_argument("--algo", choices=list(ALGORITHMS), help="the algorithm (required)")
+    train_parser.add_argument("--env", metavar="ENV_ID", help="gymnasium environment id (required)")
     train_parser.add_argument("--preset", choices=list(PRESETS), help="a hyperparameter preset of the specification")
     train_parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML file of hyperparameters")
     train_parser.add_argument(
@@ -58,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="environments stepped together (default: the config's, else 1)",
     )
     train_parser.add_argument(
-        "--vec-env", choices=list(VEC_ENVS), default="dummy", help="step the environments in one process or many"
+        "--vec-env", choices=list(VEC_ENVS), help="step the environments in one process or many (default: dummy)"
     )
     train_parser.add_argument(
         "--output", metavar="DIR", help="output folder (default: runs/<algo>_<env>_<seed or timestamp>)"
@@ -68,7 +87,30 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a hyperparameter (values in YAML: 64, 3e-4, lin_3e-4, true, 'dict(net_arch=[64, 64])')",
     )
     train_parser.add_argument(
-        "--n-eval-episodes", type=positive_int, default=5, metavar="N", help="episodes of the final evaluation"
+        "--n-eval-episodes",
+        type=positive_int,
+        metavar="N",
+        help=f"episodes of the final evaluation (default: {DEFAULT_N_EVAL_EPISODES}, or the resumed run's)",
+    )
+    train_parser.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        metavar="N",
+        help="write a checkpoint into DIR/checkpoints/ every N steps (at the next update) and at the end",
+    )
+    train_parser.add_argument(
+        "--keep-checkpoints",
+        type=positive_int,
+        metavar="K",
+        help=f"keep the K newest checkpoints (default: {DEFAULT_KEEP_CHECKPOINTS}, or the resumed run's)",
+    )
+    train_parser.add_argument(
+        "--resume",
+        metavar="DIR",
+        help=(
+            "continue the run in DIR (a train --output folder) from its newest complete checkpoint, to the step "
+            "count it was given; its settings are read from DIR"
+        ),
     )
     train_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
     train_parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
@@ -114,28 +156,98 @@ def _tune(args: argparse.Namespace, argv: Sequence[str]) -> int:
     return run_tune(args)
 
 
+# options that describe a new run: --resume takes them from the run it continues
+_RUN_OPTIONS = {
+    "algo": "--algo",
+    "env": "--env",
+    "preset": "--preset",
+    "config": "--config",
+    "n_timesteps": "--n-timesteps",
+    "seed": "--seed",
+    "n_envs": "--n-envs",
+    "vec_env": "--vec-env",
+    "output": "--output",
+    "overrides": "-p",
+}
+
+
 def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
-    run = resolve_run_config(
-        algo=args.algo,
-        env_id=args.env,
-        preset=args.preset,
-        config_path=args.config,
-        overrides=args.overrides,
-        n_timesteps=args.n_timesteps,
-        n_envs=args.n_envs,
-        seed=args.seed,
-        vec_env=args.vec_env,
-    )
-    result = train(
-        run,
-        output=args.output,
-        command=shlex.join([PROG, *argv]),
-        device=args.device,
-        progress_bar=not args.no_progress_bar,
-        log_stdout=args.log_stdout,
-        n_eval_episodes=args.n_eval_episodes,
-    )
-    evaluation = result.evaluation
+    command = shlex.join([PROG, *argv])
+    try:
+        if args.resume is not None:
+            given = [option for name, option in _RUN_OPTIONS.items() if getattr(args, name) not in (None, [])]
+            if given:
+                raise BadInput(
+                    f"--resume continues the run recorded in {args.resume} with its own settings; drop {given[0]}"
+                )
+            result = resume(
+                args.resume,
+                command=command,
+                device=args.device,
+                progress_bar=not args.no_progress_bar,
+                log_stdout=args.log_stdout,
+                n_eval_episodes=args.n_eval_episodes,
+                checkpoint_every=args.checkpoint_every,
+                keep_checkpoints=args.keep_checkpoints,
+            )
+        else:
+            missing = [option for option in ("--algo", "--env") if getattr(args, option[2:]) is None]
+            if missing:
+                raise BadInput(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
+            run = resolve_run_config(
+                algo=args.algo,
+                env_id=args.env,
+                preset=args.preset,
+                config_path=args.config,
+                overrides=args.overrides,
+                n_timesteps=args.n_timesteps,
+                n_envs=args.n_envs,
+                seed=args.seed,
+                vec_env=args.vec_env or "dummy",
+            )
+            result = train(
+                run,
+                output=args.output,
+                command=command,
+                device=args.device,
+                progress_bar=not args.no_progress_bar,
+                log_stdout=args.log_stdout,
+                n_eval_episodes=args.n_eval_episodes or DEFAULT_N_EVAL_EPISODES,
+                checkpoint_every=args.checkpoint_every,
+                keep_checkpoints=args.keep_checkpoints or DEFAULT_KEEP_CHECKPOINTS,
+            )
+    except RunInterrupted as interruption:
+        print(f"{PROG}: {_interruption_message(interruption)}", file=sys.stderr)
+        return interruption.exit_status
+    _print_train_result(result)
+    return 0
+
+
+def _interruption_message(interruption: RunInterrupted) -> str:
+    folder = interruption.folder
+    again = f"{PROG} train --resume {shlex.quote(str(folder))}"
+    if interruption.checkpoint is not None:
+        with contextlib.suppress(ValueError, OSError):
+            steps = read_checkpoint_state(interruption.checkpoint)["num_timesteps"]
+            return (
+                f"interrupted by {interruption.signal_name}; saved the state after step {steps} to "
+                f"{interruption.checkpoint}; resume with: {again}"
+            )
+    if interruption.resumable:
+        return f"interrupted by {interruption.signal_name}; resume with: {again}"
+    return f"interrupted by {interruption.signal_name} before the first checkpoint; nothing to resume in {folder}"
+
+
+def _print_train_result(result: TrainResult) -> None:
+    run, evaluation = result.run, result.evaluation
+    if result.already_finished:
+        print(
+            f"nothing to resume: {result.output} finished training at {result.n_timesteps} steps and wrote all its "
+            "outputs"
+        )
+        return
+    if result.resumed_from is not None:
+        print(f"resumed from {result.resumed_from} (step {result.resumed_at})")
     print(
         f"trained {run.algo.upper()} on {run.env_id}: {result.n_timesteps} steps in {result.seconds:.1f} s "
         f"({result.steps_per_second:.0f} steps/s), seed {result.run.seed}"
@@ -146,7 +258,6 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
         f"{evaluation.mean_reward:.2f} +/- {evaluation.std_reward:.2f}{success}"
     )
     print(f"files in {result.output}/: {', '.join(result.files)}")
-    return 0
 
 
 def _eval(args: argparse.Namespace, argv: Sequence[str]) -> int:
@@ -193,6 +304,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BadInput as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C outside a training run (while importing, parsing, evaluating)
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
 
 
 if __name__ == "__main__":

@@ -8,13 +8,18 @@ output folder behind; bad input raises :class:`~sb3_trust.config.BadInput`.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import difflib
 import inspect
+import io
 import json
+import os
+import signal
+import sys
+import threading
 import time
-import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from datetime import datetime
 from functools import partial
@@ -29,11 +34,30 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.logger import configure
+from stable_baselines3.common.logger import (
+    CSVOutputFormat,
+    HumanOutputFormat,
+    KVWriter,
+    Logger,
+    TensorBoardOutputFormat,
+    configure,
+)
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from sb3_trust.a2c import A2C
+from sb3_trust.common.checkpoints import (
+    ResumableCheckpointCallback,
+    TrainingInterrupted,
+    atomic_write_bytes,
+    latest_checkpoint,
+    load_checkpoint,
+    read_checkpoint_state,
+    remove_temporaries,
+    restore_logger_values,
+)
+from sb3_trust.common.model_zip import check_model_zip, read_model_zip
+from sb3_trust.common.model_zip import detect_algorithm as _detect_algorithm
 from sb3_trust.config import (
     DEFAULT_ENTRY,
     BadInput,
@@ -159,14 +183,34 @@ def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
 def make_env(
     env_id: str, *, n_envs: int = 1, seed: int | None = None, wrappers: tuple[WrapperSpec, ...] = (), vec_env="dummy"
 ) -> VecEnv:
-    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...) in a VecEnv."""
-    return make_vec_env(
-        env_id,
-        n_envs=n_envs,
-        seed=seed,
-        wrapper_class=partial(wrap_env, wrappers=wrappers) if wrappers else None,
-        vec_env_cls=VEC_ENVS[vec_env],
-    )
+    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...) in a VecEnv.
+
+    ``subproc`` workers ignore SIGINT and SIGTERM: Ctrl-C reaches the terminal's whole process group, and the
+    main process, which stops training cleanly on either, still needs its workers to reach a checkpoint.
+    """
+    with _signals_ignored() if vec_env == "subproc" else contextlib.nullcontext():
+        return make_vec_env(
+            env_id,
+            n_envs=n_envs,
+            seed=seed,
+            wrapper_class=partial(wrap_env, wrappers=wrappers) if wrappers else None,
+            vec_env_cls=VEC_ENVS[vec_env],
+        )
+
+
+@contextlib.contextmanager
+def _signals_ignored() -> Iterator[None]:
+    """Ignore SIGINT and SIGTERM meanwhile: processes started now inherit it (an ignored signal stays ignored
+    across ``exec``, and Python then installs no handler of its own), this process gets its handlers back."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {number: signal.signal(number, signal.SIG_IGN) for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler if handler is not None else signal.SIG_DFL)
 
 
 def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
@@ -188,6 +232,13 @@ def default_output(run: RunConfig) -> Path:
 
 # --- training ---------------------------------------------------------------------------------------------
 
+CHECKPOINT_FOLDER = "checkpoints"
+DEFAULT_KEEP_CHECKPOINTS = 3
+DEFAULT_N_EVAL_EPISODES = 5
+EPISODE_COLUMNS = ("timestep", "reward", "length", "success")
+# the column of SB3's progress.csv that every row has: the step count the row was written at
+PROGRESS_STEP_COLUMN = "time/total_timesteps"
+
 
 @dataclass(frozen=True)
 class Episode:
@@ -200,26 +251,57 @@ class Episode:
 
 
 class EpisodeRecorder(BaseCallback):
-    """Records every finished episode (from the Monitor wrapper's ``info["episode"]``) for the learning curve."""
+    """Records every finished episode (from the Monitor wrapper's ``info["episode"]``) for the learning curve,
+    and appends it to ``path`` (CSV) as it ends, flushed at each rollout's end: after a crash the file holds
+    every episode up to the last checkpoint (those after it are cut when the run resumes).
 
-    def __init__(self) -> None:
+    :param path: the CSV file to append to (its header is written if it is new); ``None``: memory only
+    :param episodes: episodes recorded before (a resumed run's)
+    """
+
+    def __init__(self, path: Path | None = None, episodes: Sequence[Episode] = ()) -> None:
         super().__init__()
-        self.episodes: list[Episode] = []
+        self.episodes: list[Episode] = list(episodes)
+        self.path = path
+        self._file: Any = None
+        self._writer: Any = None
+
+    def _on_training_start(self) -> None:
+        if self.path is not None and self._file is None:
+            new = not self.path.is_file() or self.path.stat().st_size == 0
+            self._file = self.path.open("a", newline="")
+            self._writer = csv.writer(self._file)
+            if new:
+                self._writer.writerow(EPISODE_COLUMNS)
+                self._file.flush()
 
     def _on_step(self) -> bool:
         for info in self.locals.get("infos", ()):
             episode = info.get("episode")
             if episode is not None:
                 success = info.get("is_success")
-                self.episodes.append(
-                    Episode(
-                        timestep=self.num_timesteps,
-                        reward=float(episode["r"]),
-                        length=int(episode["l"]),
-                        success=None if success is None else float(success),
-                    )
+                recorded = Episode(
+                    timestep=self.num_timesteps,
+                    reward=float(episode["r"]),
+                    length=int(episode["l"]),
+                    success=None if success is None else float(success),
                 )
+                self.episodes.append(recorded)
+                if self._writer is not None:
+                    self._writer.writerow([recorded.timestep, recorded.reward, recorded.length, recorded.success])
         return True
+
+    def _on_rollout_end(self) -> None:
+        if self._file is not None:
+            self._file.flush()
+
+    def _on_training_end(self) -> None:
+        self._on_rollout_end()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = self._writer = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -244,8 +326,24 @@ class TrainResult:
     n_timesteps: int
     """Steps actually taken (a whole number of rollouts, so at least ``run.n_timesteps``)."""
     seconds: float
+    """Training time of this call (of the resumed part, for a resumed run)."""
     steps_per_second: float
     evaluation: EvalResult
+    resumed_from: Path | None = None
+    """The checkpoint (or, when only the outputs were left to write, the model) a resumed run started from."""
+    resumed_at: int | None = None
+    """The step count the resumed run started from."""
+    already_finished: bool = False
+    """``resume`` found the run finished, outputs and all, and did nothing."""
+
+
+class RunInterrupted(TrainingInterrupted):
+    """``train`` or ``resume`` stopped on SIGINT or SIGTERM; ``folder`` can be resumed if ``resumable``."""
+
+    def __init__(self, interruption: TrainingInterrupted, *, folder: Path, resumable: bool) -> None:
+        super().__init__(interruption.signal_number, interruption.checkpoint, interruption.num_timesteps)
+        self.folder = folder
+        self.resumable = resumable
 
 
 def train(
@@ -256,13 +354,21 @@ def train(
     device: str = "auto",
     progress_bar: bool = True,
     log_stdout: bool = False,
-    n_eval_episodes: int = 5,
+    n_eval_episodes: int = DEFAULT_N_EVAL_EPISODES,
+    checkpoint_every: int | None = None,
+    keep_checkpoints: int = DEFAULT_KEEP_CHECKPOINTS,
 ) -> TrainResult:
     """Train ``run`` and write into ``output``: ``model.zip``, ``config.yml`` (``run`` in the zoo format, to
     reproduce it with ``--config``), ``command.txt``, SB3's ``progress.csv`` and TensorBoard event file,
     ``episodes.csv``, ``learning_curve.png`` and ``evaluation.json``.
 
+    With ``checkpoint_every``, ``output/checkpoints/`` receives a checkpoint every that many steps and at the
+    end (the newest ``keep_checkpoints`` are kept); on SIGINT or SIGTERM a checkpoint of the last update is
+    written whatever ``checkpoint_every`` is, and :class:`RunInterrupted` is raised. :func:`resume` continues
+    a run from its newest checkpoint.
+
     :raises BadInput: before anything is written, if the run cannot start
+    :raises RunInterrupted: after SIGINT or SIGTERM, once the checkpoint is written
     """
     folder = Path(output) if output is not None else default_output(run)
     # without a seed one is drawn (and written into config.yml), so that every run can be reproduced
@@ -270,6 +376,7 @@ def train(
     run = replace(run, seed=seed)
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
         raise BadInput(f"output folder {folder} already exists and is not empty; choose another --output")
+    _check_checkpoint_settings(checkpoint_every, keep_checkpoints)
     config_text = config_yaml(run, command=command, folder=folder)
     model = build_model(run, device=device)
     folder.mkdir(parents=True, exist_ok=True)
@@ -278,28 +385,383 @@ def train(
 
     formats = ["csv", "tensorboard"]
     model.set_logger(configure(str(folder), [*formats, *(["stdout"] if log_stdout else [])]))
-    recorder = EpisodeRecorder()
-    start = time.perf_counter()
-    model.learn(run.n_timesteps, callback=recorder, progress_bar=progress_bar)
-    seconds = time.perf_counter() - start
-    model.save(folder / "model.zip")
-    model.get_env().close()  # type: ignore[union-attr]
+    settings = {
+        "run": {
+            "algo": run.algo,
+            "env_id": run.env_id,
+            "seed": seed,
+            "vec_env": run.vec_env,
+            "n_envs": run.n_envs,
+            "n_timesteps": run.n_timesteps,
+        },
+        "checkpoint_every": checkpoint_every,
+        "keep_checkpoints": keep_checkpoints,
+        "n_eval_episodes": n_eval_episodes,
+    }
+    return _learn_and_finish(
+        model,
+        run,
+        folder,
+        steps=run.n_timesteps,
+        recorder=EpisodeRecorder(folder / "episodes.csv"),
+        settings=settings,
+        progress_bar=progress_bar,
+    )
 
-    write_episodes(recorder.episodes, folder / "episodes.csv")
-    plot_learning_curve(recorder.episodes, folder / "learning_curve.png", title=f"{run.algo.upper()} on {run.env_id}")
-    eval_env = make_env(run.env_id, seed=seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
-    evaluation = evaluate(model, eval_env, n_episodes=n_eval_episodes, deterministic=True)
-    eval_env.close()
-    (folder / "evaluation.json").write_text(json.dumps(asdict(evaluation), indent=2) + "\n")
+
+def resume(
+    output: str | Path,
+    *,
+    command: str = "",
+    device: str = "auto",
+    progress_bar: bool = True,
+    log_stdout: bool = False,
+    n_eval_episodes: int | None = None,
+    checkpoint_every: int | None = None,
+    keep_checkpoints: int | None = None,
+) -> TrainResult:
+    """Continue the run that :func:`train` wrote into ``output`` from its newest complete checkpoint, to the
+    step count it would have reached without the interruption, and write its outputs.
+
+    The run's settings are read from ``output`` (``config.yml`` and the checkpoint); ``n_eval_episodes``,
+    ``checkpoint_every`` and ``keep_checkpoints`` default to the run's own. ``progress.csv``, ``episodes.csv``
+    and the TensorBoard log continue where the checkpoint was taken: rows and events written after it (by the
+    process that was stopped) are dropped, so no step appears twice. A run whose training had finished gets
+    its missing outputs; a run with all its outputs is left alone (``already_finished``).
+
+    :raises BadInput: if ``output`` is not a run folder, or holds no complete checkpoint to resume from
+    :raises RunInterrupted: after SIGINT or SIGTERM, once the checkpoint is written
+    """
+    folder = Path(output)
+    if not folder.is_dir():
+        raise BadInput(f"--resume {folder}: no such folder")
+    if not (folder / "config.yml").is_file():
+        raise BadInput(f"--resume {folder}: not the output folder of 'sb3-trust train' (no config.yml)")
+    remove_temporaries(folder, lambda name: name in ("model.zip", "evaluation.json", "progress.csv", "episodes.csv"))
+    model_path = folder / "model.zip"
+    if model_path.is_file():
+        return _finish_from_model(folder, model_path, command=command, device=device, n_eval_episodes=n_eval_episodes)
+
+    skipped: list[tuple[Path, str]] = []
+    path = latest_checkpoint(folder / CHECKPOINT_FOLDER, skipped=skipped)
+    for damaged, problem in skipped:
+        print(f"sb3-trust: skipping checkpoint {damaged}: {problem}", file=sys.stderr)
+    if path is None:
+        raise BadInput(
+            f"--resume {folder}: no complete checkpoint in {folder / CHECKPOINT_FOLDER} (the run stopped before "
+            "its first one); start it again"
+        )
+    state = read_checkpoint_state(path)
+    settings = dict(state.get("metadata") or {})
+    recorded = settings.get("run")
+    if not isinstance(recorded, dict):
+        raise BadInput(f"--resume {folder}: {path} was not written by 'sb3-trust train' (no run settings)")
+    run = _recorded_run(folder, algo=recorded["algo"], seed=recorded["seed"], vec_env=recorded["vec_env"])
+    checkpoint_every = checkpoint_every if checkpoint_every is not None else settings.get("checkpoint_every")
+    keep_checkpoints = keep_checkpoints or settings.get("keep_checkpoints") or DEFAULT_KEEP_CHECKPOINTS
+    n_eval_episodes = n_eval_episodes or settings.get("n_eval_episodes") or DEFAULT_N_EVAL_EPISODES
+    _check_checkpoint_settings(checkpoint_every, keep_checkpoints)
+    settings.update(
+        checkpoint_every=checkpoint_every, keep_checkpoints=keep_checkpoints, n_eval_episodes=n_eval_episodes
+    )
+
+    env = make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
+    try:
+        checkpoint = load_checkpoint(path, env=env, device=device, algo_class=ALGORITHMS[run.algo])
+    except ValueError as error:
+        env.close()
+        raise BadInput(f"--resume {folder}: {error}") from error
+    model = checkpoint.model
+    steps = checkpoint.num_timesteps
+    n_steps, n_envs = getattr(model, "n_steps", 1), model.n_envs
+    logger = _continued_logger(folder, steps, log_stdout=log_stdout, iterations=steps // (n_steps * n_envs))
+    model.set_logger(logger)
+    restore_logger_values(logger, checkpoint.logger_values)
+    _, rows = truncate_csv(folder / "episodes.csv", "timestep", steps)
+    with (folder / "command.txt").open("a") as file:
+        file.write(command + "\n")
+    return _learn_and_finish(
+        model,
+        run,
+        folder,
+        steps=checkpoint.remaining_timesteps,
+        recorder=EpisodeRecorder(folder / "episodes.csv", [_episode(row) for row in rows]),
+        settings=settings,
+        progress_bar=progress_bar,
+        resumed_from=path,
+        resumed_at=steps,
+    )
+
+
+def _check_checkpoint_settings(checkpoint_every: int | None, keep_checkpoints: int) -> None:
+    if checkpoint_every is not None and (not isinstance(checkpoint_every, int) or checkpoint_every < 1):
+        raise BadInput(f"checkpoint_every must be a positive integer, got {checkpoint_every!r}")
+    if not isinstance(keep_checkpoints, int) or keep_checkpoints < 1:
+        raise BadInput(f"keep_checkpoints must be a positive integer, got {keep_checkpoints!r}")
+
+
+def _learn_and_finish(
+    model: BaseAlgorithm,
+    run: RunConfig,
+    folder: Path,
+    *,
+    steps: int,
+    recorder: EpisodeRecorder,
+    settings: dict[str, Any],
+    progress_bar: bool,
+    resumed_from: Path | None = None,
+    resumed_at: int | None = None,
+) -> TrainResult:
+    """Train ``steps`` more steps (checkpointing as ``settings`` say), then write the run's outputs."""
+    checkpoints = ResumableCheckpointCallback(
+        folder / CHECKPOINT_FOLDER,
+        save_every=settings["checkpoint_every"],
+        keep=settings["keep_checkpoints"],
+        metadata=settings,
+        raise_on_interrupt=False,
+        verbose=1,
+    )
+    start_steps = model.num_timesteps
+    start = time.perf_counter()
+    with _interruptible(folder):
+        try:
+            if steps > 0:
+                model.learn(
+                    steps,
+                    callback=[recorder, checkpoints],
+                    progress_bar=progress_bar,
+                    reset_num_timesteps=resumed_from is None,
+                )
+        finally:
+            recorder.close()
+            model.logger.close()
+        seconds = time.perf_counter() - start
+        model.get_env().close()  # type: ignore[union-attr]
+        if checkpoints.interrupted is not None:
+            raise TrainingInterrupted(checkpoints.interrupted, checkpoints.last_checkpoint, model.num_timesteps)
+        save_model(model, folder / "model.zip")
+        evaluation = _write_outputs(model, run, folder, recorder.episodes, n_eval_episodes=settings["n_eval_episodes"])
+    trained = model.num_timesteps - start_steps
     return TrainResult(
         run=run,
         output=folder,
         files=sorted(path.name for path in folder.iterdir()),
         n_timesteps=model.num_timesteps,
         seconds=seconds,
-        steps_per_second=model.num_timesteps / max(seconds, 1e-9),
+        steps_per_second=trained / max(seconds, 1e-9),
         evaluation=evaluation,
+        resumed_from=resumed_from,
+        resumed_at=resumed_at,
     )
+
+
+def _write_outputs(
+    model: BaseAlgorithm, run: RunConfig, folder: Path, episodes: Sequence[Episode], *, n_eval_episodes: int
+) -> EvalResult:
+    """The learning curve, then the final evaluation; ``evaluation.json`` is written last, so its presence
+    means the run's outputs are complete."""
+    plot_learning_curve(episodes, folder / "learning_curve.png", title=f"{run.algo.upper()} on {run.env_id}")
+    assert run.seed is not None  # train() draws one
+    eval_env = make_env(run.env_id, seed=run.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
+    try:
+        evaluation = evaluate(model, eval_env, n_episodes=n_eval_episodes, deterministic=True)
+    finally:
+        eval_env.close()
+    atomic_write_bytes(folder / "evaluation.json", (json.dumps(asdict(evaluation), indent=2) + "\n").encode())
+    return evaluation
+
+
+def save_model(model: BaseAlgorithm, path: Path) -> None:
+    """``model.save(path)``, atomically (a crash leaves the old file or the new one, never a part)."""
+    buffer = io.BytesIO()
+    model.save(buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def _finish_from_model(
+    folder: Path, model_path: Path, *, command: str, device: str, n_eval_episodes: int | None
+) -> TrainResult:
+    """Resume a run whose training finished (``model.zip`` is written): write what is missing of its outputs."""
+    try:
+        data = check_model_zip(model_path)
+    except ValueError as error:
+        raise BadInput(f"--resume {folder}: {error}") from error
+    algo = detect_algorithm(data)
+    if algo is None or algo not in ALGORITHMS:
+        raise BadInput(f"--resume {folder}: cannot tell the algorithm of {model_path}")
+    try:
+        model = ALGORITHMS[algo].load(model_path, device=device)
+    except ValueError as error:
+        raise BadInput(f"--resume {folder}: {error}") from error
+    run = _recorded_run(folder, algo=algo, seed=model.seed)
+    evaluation_path = folder / "evaluation.json"
+    if evaluation_path.is_file():
+        evaluation = EvalResult(**json.loads(evaluation_path.read_text()))
+        return TrainResult(
+            run=run,
+            output=folder,
+            files=sorted(path.name for path in folder.iterdir()),
+            n_timesteps=model.num_timesteps,
+            seconds=0.0,
+            steps_per_second=0.0,
+            evaluation=evaluation,
+            already_finished=True,
+        )
+    latest = latest_checkpoint(folder / CHECKPOINT_FOLDER)
+    recorded = read_checkpoint_state(latest).get("metadata", {}) if latest is not None else {}
+    n_eval_episodes = n_eval_episodes or recorded.get("n_eval_episodes") or DEFAULT_N_EVAL_EPISODES
+    with (folder / "command.txt").open("a") as file:
+        file.write(command + "\n")
+    _, rows = truncate_csv(folder / "episodes.csv", "timestep", model.num_timesteps)
+    with _interruptible(folder):
+        evaluation = _write_outputs(
+            model, run, folder, [_episode(row) for row in rows], n_eval_episodes=n_eval_episodes
+        )
+    return TrainResult(
+        run=run,
+        output=folder,
+        files=sorted(path.name for path in folder.iterdir()),
+        n_timesteps=model.num_timesteps,
+        seconds=0.0,
+        steps_per_second=0.0,
+        evaluation=evaluation,
+        resumed_from=model_path,
+        resumed_at=model.num_timesteps,
+    )
+
+
+def _recorded_run(folder: Path, *, algo: str, seed: int | None, vec_env: str = "dummy") -> RunConfig:
+    """The run recorded in ``folder/config.yml`` (its one environment's entry), for ``algo``."""
+    config = folder / "config.yml"
+    env_ids = [key for key in load_zoo_file(config) if key != DEFAULT_ENTRY]
+    if len(env_ids) != 1:
+        raise BadInput(f"--resume {folder}: {config} should hold one environment's entry, not {len(env_ids)}")
+    return resolve_run_config(algo=algo, env_id=env_ids[0], config_path=config, seed=seed, vec_env=vec_env)
+
+
+@contextlib.contextmanager
+def _interruptible(folder: Path) -> Iterator[None]:
+    """While a run writes ``folder``: SIGTERM raises as SIGINT does (the checkpoint callback handles both
+    while ``learn`` runs), and an interruption is raised as :class:`RunInterrupted`, which says whether
+    ``folder`` can be resumed."""
+    handler_set = threading.current_thread() is threading.main_thread()
+    previous: Any = None
+    if handler_set:
+
+        def terminate(number: int, _frame: Any) -> None:
+            raise TrainingInterrupted(number, None)
+
+        previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    except RunInterrupted:
+        raise
+    except KeyboardInterrupt as error:
+        interruption = error if isinstance(error, TrainingInterrupted) else TrainingInterrupted(signal.SIGINT, None)
+        resumable = (folder / "model.zip").is_file() or latest_checkpoint(folder / CHECKPOINT_FOLDER) is not None
+        raise RunInterrupted(interruption, folder=folder, resumable=resumable) from None
+    finally:
+        if handler_set:
+            signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
+# --- continuing a run's logs ----------------------------------------------------------------------------
+
+
+def truncate_csv(path: Path, column: str, last: int) -> tuple[list[str], list[dict[str, str]]]:
+    """Cut a log CSV to the rows whose ``column`` is at most ``last`` (a resumed run's checkpoint step), in
+    place and atomically; a row cut short by a crash is dropped too, and so are rows whose step goes back
+    (a row written again by SB3's rewrite of the header, if a crash interrupted it).
+
+    :return: the header and the rows kept; ``([], [])`` if the file is missing or has no header
+    """
+    if not path.is_file():
+        return [], []
+    lines = path.read_text().splitlines(keepends=True)
+    if not lines or not lines[0].endswith("\n"):
+        return [], []
+    header = next(csv.reader([lines[0]]))
+    if column not in header:
+        return header, []
+    index = header.index(column)
+    kept_lines, rows = [lines[0]], []
+    previous = -1
+    for line in lines[1:]:
+        if not line.endswith("\n"):
+            continue  # cut short
+        values = next(csv.reader([line]), [])
+        if len(values) != len(header):
+            continue
+        try:
+            step = int(float(values[index]))
+        except ValueError:
+            continue
+        if step > last or step < previous:
+            continue
+        previous = step
+        kept_lines.append(line)
+        rows.append(dict(zip(header, values, strict=True)))
+    if len(kept_lines) != len(lines):
+        atomic_write_bytes(path, "".join(kept_lines).encode())
+    return header, rows
+
+
+def _episode(row: Mapping[str, str]) -> Episode:
+    success = row.get("success", "")
+    return Episode(
+        timestep=int(float(row["timestep"])),
+        reward=float(row["reward"]),
+        length=int(float(row["length"])),
+        success=float(success) if success not in ("", "None") else None,
+    )
+
+
+class _ContinuedCSVOutputFormat(CSVOutputFormat):
+    """SB3's CSV log, appending to an existing file whose header is ``keys`` (SB3's own opens it with ``w+``,
+    which would empty it)."""
+
+    def __init__(self, filename: Path, keys: Sequence[str]) -> None:
+        self.file = filename.open("r+" if filename.is_file() else "w+")
+        self.file.seek(0, os.SEEK_END)
+        self.keys = list(keys)
+        self.separator = ","
+        self.quotechar = '"'
+
+
+class _ContinuedTensorBoardOutputFormat(TensorBoardOutputFormat):
+    """SB3's TensorBoard log, with TensorBoard's own mechanism for restarts: ``purge_step`` hides the events
+    of earlier event files at that step and after (those a stopped run wrote after its last checkpoint)."""
+
+    def __init__(self, folder: Path, purge_step: int) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.writer = SummaryWriter(log_dir=str(folder), purge_step=purge_step)
+        self._is_closed = False
+
+
+class _ContinuedLogger(Logger):
+    """SB3's logger, with ``time/iterations`` counted from the run's start rather than this ``learn`` call's."""
+
+    def __init__(self, folder: str, output_formats: list[KVWriter], *, iterations: int) -> None:
+        super().__init__(folder, output_formats)
+        self.iterations = iterations
+
+    def record(self, key: str, value: Any, exclude: str | tuple[str, ...] | None = None) -> None:
+        if key == "time/iterations" and isinstance(value, int):
+            value += self.iterations
+        super().record(key, value, exclude)
+
+
+def _continued_logger(folder: Path, steps: int, *, log_stdout: bool, iterations: int) -> Logger:
+    """The logger of a run resumed at ``steps``: its CSV and TensorBoard logs, cut back to ``steps``."""
+    header, _ = truncate_csv(folder / "progress.csv", PROGRESS_STEP_COLUMN, steps)
+    formats: list[KVWriter] = [
+        _ContinuedCSVOutputFormat(folder / "progress.csv", header),
+        _ContinuedTensorBoardOutputFormat(folder, purge_step=steps + 1),
+    ]
+    if log_stdout:
+        formats.append(HumanOutputFormat(sys.stdout))
+    return _ContinuedLogger(str(folder), formats, iterations=iterations)
 
 
 def config_yaml(run: RunConfig, *, command: str = "", folder: Path | None = None) -> str:
@@ -312,14 +774,6 @@ def config_yaml(run: RunConfig, *, command: str = "", folder: Path | None = None
         return zoo_yaml({run.env_id: to_zoo_entry(run)}, header="\n".join(header))
     except ValueError as error:
         raise BadInput(str(error)) from error
-
-
-def write_episodes(episodes: Sequence[Episode], path: Path) -> None:
-    with path.open("w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow(["timestep", "reward", "length", "success"])
-        for episode in episodes:
-            writer.writerow([episode.timestep, episode.reward, episode.length, episode.success])
 
 
 def plot_learning_curve(episodes: Sequence[Episode], path: Path, *, title: str) -> None:
@@ -394,32 +848,19 @@ def evaluate(model: BaseAlgorithm, env: VecEnv, *, n_episodes: int, deterministi
 def zip_data(path: Path) -> dict[str, Any]:
     """The ``data`` entry of an SB3 model zip (its JSON, not unpickled).
 
-    :raises BadInput: if the file is missing, is not a zip, or is not an SB3 model
+    :raises BadInput: if the file is missing, is not a zip, is truncated or damaged, or is not an SB3 model
     """
-    if not path.is_file():
-        raise BadInput(f"model file {path} does not exist")
-    if not zipfile.is_zipfile(path):
-        raise BadInput(f"{path} is not a zip file (expected a model saved with model.save())")
     try:
-        with zipfile.ZipFile(path) as archive:
-            data = json.loads(archive.read("data"))
-    except (KeyError, json.JSONDecodeError, zipfile.BadZipFile) as error:
-        raise BadInput(f"{path} is not a Stable-Baselines3 model zip (no readable 'data' entry)") from error
-    if not isinstance(data, dict):
-        raise BadInput(f"{path} is not a Stable-Baselines3 model zip (no readable 'data' entry)")
+        data, _ = read_model_zip(path)
+    except (FileNotFoundError, ValueError) as error:
+        raise BadInput(str(error)) from error
     return data
 
 
 def detect_algorithm(data: Mapping[str, Any]) -> str | None:
     """The algorithm of a zip's ``data``, from the arguments only it stores: TRPO has ``cg_max_steps``, PPO
     ``n_epochs``, A2C ``n_steps`` without ``batch_size`` (true of sb3-trust's, SB3's and sb3-contrib's zips)."""
-    if "cg_max_steps" in data:
-        return "trpo"
-    if "n_epochs" in data:
-        return "ppo"
-    if "n_steps" in data and "batch_size" not in data:
-        return "a2c"
-    return None
+    return _detect_algorithm(data)
 
 
 def recorded_env(model_path: Path) -> tuple[str, tuple[WrapperSpec, ...]] | None:
@@ -489,7 +930,10 @@ def evaluate_zip(
     env = make_env(env_id, seed=seed, wrappers=wrappers)
     try:
         # loaded without the env: SB3's load(env=...) would reseed it with the model's training seed
-        model = ALGORITHMS[algo].load(path, device=device)
+        try:
+            model = ALGORITHMS[algo].load(path, device=device)
+        except ValueError as error:  # the zip fails load's checks (an incompatible version...)
+            raise BadInput(str(error)) from error
         try:
             check_for_correct_spaces(env, model.observation_space, model.action_space)
         except ValueError as error:
@@ -503,6 +947,7 @@ def evaluate_zip(
 __all__ = [
     "ALGORITHMS",
     "EvalResult",
+    "RunInterrupted",
     "TrainResult",
     "ZipEvaluation",
     "build_model",
@@ -512,5 +957,6 @@ __all__ = [
     "evaluate_zip",
     "make_env",
     "resolve_run_config",
+    "resume",
     "train",
 ]

@@ -10,9 +10,11 @@ values and log-probabilities as SB3's per-step computation.
 
 from __future__ import annotations
 
+import io
+import pathlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import torch as th
@@ -32,6 +34,7 @@ from torch import nn
 from sb3_trust.common.advantages import compute_gae
 from sb3_trust.common.distributions import fisher_outputs
 from sb3_trust.common.fast_mlp import PlainActorCritic
+from sb3_trust.common.model_zip import algorithm_of_class, check_model_zip, resolve_model_path
 from sb3_trust.common.non_finite import (
     NON_FINITE_CHOICES,
     NonFiniteError,
@@ -48,6 +51,7 @@ from sb3_trust.common.vec_env import LeanDummyVecEnv, vec_env_stepper
 _EVAL_CHUNK = 8192
 
 TensorObs = th.Tensor | dict[str, th.Tensor]
+SelfTrustOnPolicyAlgorithm = TypeVar("SelfTrustOnPolicyAlgorithm", bound="TrustOnPolicyAlgorithm")
 
 
 @dataclass
@@ -446,6 +450,45 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         if skipped is not None and len(skipped) == len(tensors):
             tensors = tensors.rows(th.as_tensor(np.flatnonzero(~skipped), device=self.device))
         return tensors
+
+    # --- loading -----------------------------------------------------------------------------------------
+
+    @classmethod
+    def load(
+        cls: type[SelfTrustOnPolicyAlgorithm],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfTrustOnPolicyAlgorithm:
+        """SB3's ``load``, after checking the zip (:func:`~sb3_trust.common.model_zip.check_model_zip`): a
+        missing file raises :class:`FileNotFoundError`; a truncated, damaged or foreign file, a zip of another
+        algorithm or of an incompatible version raises :class:`ValueError` with one line saying which."""
+        if isinstance(path, str | pathlib.Path):
+            path = resolve_model_path(path)
+            label = str(path)
+        else:
+            path, label = io.BytesIO(path.read()), "the model file"
+        check_model_zip(path, algorithm=algorithm_of_class(cls), custom_objects=custom_objects, name=label)
+        try:
+            return super().load(
+                path,
+                env=env,
+                device=device,
+                custom_objects=custom_objects,
+                print_system_info=print_system_info,
+                force_reset=force_reset,
+                **kwargs,
+            )
+        except RuntimeError as error:  # load_state_dict: names or shapes of the saved tensors differ
+            first_line = str(error).strip().splitlines()[0]
+            raise ValueError(
+                f"{label} is from an incompatible version: its parameters do not fit {cls.__name__}'s policy "
+                f"({first_line})"
+            ) from error
 
 
 def _action_sampler(

@@ -1,0 +1,658 @@
+"""Resumable checkpoints of a training run: written atomically, found again after any crash.
+
+A checkpoint is one file, ``checkpoint_<steps>_steps.zip``. It is the zip SB3's ``save`` writes (the policy's
+parameters with the in-model normalization statistics, the optimizers' states, ``num_timesteps``,
+``_n_updates``, ``_episode_num``, the episode-info buffers, schedules and every hyperparameter), so
+``TRPO.load`` and ``sb3-trust eval`` read it as any model, plus two entries ``save`` leaves out:
+
+- ``sb3_trust_checkpoint.json``: the step count training runs to, the random-number generators' states
+  (Python's, NumPy's global, torch's, the action space's), the logger's values recorded but not yet written
+  (SB3 writes an update's ``train/`` values with the next rollout's row), the algorithm's class, and the
+  caller's metadata;
+- ``vec_normalize.pkl``: the ``VecNormalize`` statistics, when the model's environment has them.
+
+Checkpoints are taken where the model is consistent: at a rollout's start, right after an update, when the
+parameters, statistics and counters all belong to the same step. A checkpoint asked for in the middle of a
+rollout (a signal, or another callback stopping training) holds the state of the rollout's start: collection
+changes no parameter or in-model statistic, and the counters, buffers and generators are those recorded then.
+
+Writing is atomic: the zip is built in memory, written to ``.checkpoint_<steps>_steps.zip.<pid>.tmp`` in the
+same folder, flushed to disk (``fsync``), and renamed over the final name (``os.replace``), then the folder is
+flushed. A write cut short (``kill -9``, power loss) leaves a temporary file that no name pattern matches, so
+it is never picked and never replaces a good checkpoint; the next run removes it. :func:`latest_checkpoint`
+also verifies each candidate (zip checksums, the state entry, the step in its name) and falls back to the
+previous one if the newest is damaged.
+
+Resuming reloads the model with its environment, restores the generators, and reseeds the environments from
+``(seed, steps)``: the environments' own state is not saved (a MuJoCo simulator cannot be pickled), so every
+environment starts a new episode, and a run resumed twice from the same checkpoint is the same run.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import importlib
+import importlib.metadata
+import io
+import json
+import os
+import pickle
+import random
+import re
+import signal
+import sys
+import threading
+import zipfile
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+from sb3_trust.common.model_zip import read_model_zip
+
+CHECKPOINT_FORMAT = 1
+STATE_ENTRY = "sb3_trust_checkpoint.json"
+VEC_NORMALIZE_ENTRY = "vec_normalize.pkl"
+CHECKPOINT_NAME = re.compile(r"^checkpoint_(\d+)_steps\.zip$")
+_TEMPORARY_NAME = re.compile(r"^\.(?P<name>.+)\.\d+\.tmp$")
+DAMAGED_SUFFIX = ".damaged"
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def checkpoint_path(folder: str | Path, num_timesteps: int) -> Path:
+    return Path(folder) / f"checkpoint_{num_timesteps}_steps.zip"
+
+
+# --- atomic files ---------------------------------------------------------------------------------------
+
+
+def atomic_write_bytes(path: str | Path, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` so that ``path`` holds either its old content or all of ``payload``:
+    write a temporary file beside it, ``fsync`` it, rename it over ``path``, ``fsync`` the folder."""
+    path = Path(path)
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with temporary.open("wb") as file:
+            file.write(payload)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
+    _fsync_folder(path.parent)
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make a rename in ``folder`` durable (POSIX; a no-op where folders cannot be opened)."""
+    try:
+        descriptor = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(descriptor)
+    except OSError:
+        pass
+    finally:
+        os.close(descriptor)
+
+
+def remove_temporaries(folder: str | Path, names: Callable[[str], bool]) -> list[Path]:
+    """Remove the temporary files :func:`atomic_write_bytes` left behind (a killed write) for the file names
+    ``names`` accepts; one run writes into a folder at a time, so none of them is still being written."""
+    removed: list[Path] = []
+    folder = Path(folder)
+    if not folder.is_dir():
+        return removed
+    for path in folder.iterdir():
+        match = _TEMPORARY_NAME.match(path.name)
+        if match and names(match["name"]) and path.is_file():
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    return removed
+
+
+# --- the state SB3's save leaves out ----------------------------------------------------------------------
+
+
+def rng_state(model: BaseAlgorithm | None = None) -> dict[str, Any]:
+    """The random-number generators' states as JSON values: Python's, NumPy's global, torch's (and CUDA's
+    where initialized) and, given a model, its action space's."""
+    version, internal, gauss = random.getstate()
+    # NumPy's legacy global generator: the one SB3's set_random_seed seeds and libraries still draw from
+    name, keys, position, has_gauss, cached_gaussian = np.random.get_state()  # noqa: NPY002
+    state: dict[str, Any] = {
+        "python": [version, list(internal), gauss],
+        "numpy": [name, [int(key) for key in keys], int(position), int(has_gauss), float(cached_gaussian)],
+        "torch": _tensor_text(th.get_rng_state()),
+    }
+    if th.cuda.is_available() and th.cuda.is_initialized():
+        state["cuda"] = [_tensor_text(tensor) for tensor in th.cuda.get_rng_state_all()]
+    if model is not None:
+        generator = getattr(model.action_space, "np_random", None)
+        if isinstance(generator, np.random.Generator):
+            state["action_space"] = generator.bit_generator.state
+    return state
+
+
+def restore_rng_state(state: Mapping[str, Any], model: BaseAlgorithm | None = None) -> None:
+    """Set the generators to a state of :func:`rng_state`."""
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+    name, keys, position, has_gauss, cached_gaussian = state["numpy"]
+    np.random.set_state((name, np.asarray(keys, dtype=np.uint32), position, has_gauss, cached_gaussian))  # noqa: NPY002
+    th.set_rng_state(_tensor_from_text(state["torch"]))
+    if "cuda" in state and th.cuda.is_available() and len(state["cuda"]) == th.cuda.device_count():
+        th.cuda.set_rng_state_all([_tensor_from_text(text) for text in state["cuda"]])
+    saved = state.get("action_space")
+    generator = getattr(model.action_space, "np_random", None) if model is not None else None
+    if (
+        saved is not None
+        and isinstance(generator, np.random.Generator)
+        and saved.get("bit_generator") == generator.bit_generator.state.get("bit_generator")
+    ):
+        generator.bit_generator.state = saved
+
+
+def _tensor_text(tensor: th.Tensor) -> str:
+    return base64.b64encode(tensor.cpu().numpy().tobytes()).decode()
+
+
+def _tensor_from_text(text: str) -> th.Tensor:
+    return th.frombuffer(bytearray(base64.b64decode(text)), dtype=th.uint8)
+
+
+def logger_values(logger: Logger) -> dict[str, Any]:
+    """The values recorded in ``logger`` and not yet written (numbers and strings only), with their
+    exclusions: ``{key: [value, excluded formats or None]}``."""
+    values = {}
+    for key, value in logger.name_to_value.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        if isinstance(value, bool | int | float | str):
+            excluded = logger.name_to_excluded.get(key)
+            values[key] = [value, list(excluded) if excluded else None]
+    return values
+
+
+def restore_logger_values(logger: Logger, values: Mapping[str, Any]) -> None:
+    """Record again the values of :func:`logger_values` (they are written with the logger's next row)."""
+    for key, (value, excluded) in values.items():
+        logger.record(key, value, exclude=tuple(excluded) if excluded else None)
+
+
+def resume_seed(seed: int, num_timesteps: int) -> int:
+    """The seed of the environments of a run with ``seed`` resumed at ``num_timesteps``: not the run's seed
+    (its first episodes would be replayed), and the same at every resumption from the same step."""
+    return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0])
+
+
+@dataclass(frozen=True)
+class TrainingState:
+    """What changes while a rollout is collected: recorded at its start, it is saved in place of the
+    current values when a checkpoint is taken in the middle of a rollout."""
+
+    num_timesteps: int
+    episode_num: int
+    ep_info_buffer: deque | None
+    ep_success_buffer: deque | None
+    rng: dict[str, Any]
+    logger_values: dict[str, Any]
+    vec_normalize: bytes | None = field(default=None, repr=False)
+
+    @classmethod
+    def capture(cls, model: BaseAlgorithm) -> TrainingState:
+        logger = getattr(model, "_logger", None)
+        vec_normalize = model.get_vec_normalize_env()
+        return cls(
+            num_timesteps=model.num_timesteps,
+            episode_num=model._episode_num,
+            ep_info_buffer=_copy_deque(model.ep_info_buffer),
+            ep_success_buffer=_copy_deque(model.ep_success_buffer),
+            rng=rng_state(model),
+            logger_values=logger_values(logger) if logger is not None else {},
+            vec_normalize=pickle.dumps(vec_normalize) if vec_normalize is not None else None,
+        )
+
+
+def _copy_deque(buffer: deque | None) -> deque | None:
+    return None if buffer is None else deque((dict(item) for item in buffer), maxlen=buffer.maxlen)
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("sb3-trust")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def save_checkpoint(
+    model: BaseAlgorithm,
+    folder: str | Path,
+    *,
+    total_timesteps: int | None = None,
+    metadata: Mapping[str, Any] | None = None,
+    state: TrainingState | None = None,
+) -> Path:
+    """Write a checkpoint of ``model`` into ``folder`` atomically.
+
+    :param total_timesteps: the step count the run trains to (default: that of the model's last ``learn``)
+    :param metadata: JSON values stored with the checkpoint (``sb3-trust train`` stores its run's settings)
+    :param state: the counters, buffers and generators to save in place of the current ones (the state of
+        the rollout's start, for a checkpoint taken in the middle of a rollout); default: the current ones
+    :return: the checkpoint's path, ``folder/checkpoint_<steps>_steps.zip``
+    """
+    state = state or TrainingState.capture(model)
+    current = {name: getattr(model, name) for name in ("num_timesteps", "_episode_num")}
+    current_buffers = (model.ep_info_buffer, model.ep_success_buffer)
+    model.num_timesteps, model._episode_num = state.num_timesteps, state.episode_num
+    model.ep_info_buffer, model.ep_success_buffer = state.ep_info_buffer, state.ep_success_buffer
+    buffer = io.BytesIO()
+    try:
+        model.save(buffer)
+    finally:
+        for name, value in current.items():
+            setattr(model, name, value)
+        model.ep_info_buffer, model.ep_success_buffer = current_buffers
+    algo_class = type(model)
+    record = {
+        "format": CHECKPOINT_FORMAT,
+        "sb3_trust_version": _version(),
+        "algorithm": f"{algo_class.__module__}:{algo_class.__qualname__}",
+        "num_timesteps": state.num_timesteps,
+        "total_timesteps": int(total_timesteps if total_timesteps is not None else model._total_timesteps),
+        "saved_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "rng": state.rng,
+        "logger_values": state.logger_values,
+        "metadata": dict(metadata or {}),
+    }
+    with zipfile.ZipFile(buffer, mode="a", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(STATE_ENTRY, json.dumps(record))
+        if state.vec_normalize is not None:
+            archive.writestr(VEC_NORMALIZE_ENTRY, state.vec_normalize)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = checkpoint_path(folder, state.num_timesteps)
+    atomic_write_bytes(path, buffer.getvalue())
+    return path
+
+
+# --- finding checkpoints --------------------------------------------------------------------------------
+
+
+def list_checkpoints(folder: str | Path) -> list[tuple[int, Path]]:
+    """``(steps, path)`` of the files in ``folder`` named as checkpoints, by step (complete or not)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    found = []
+    for path in folder.iterdir():
+        match = CHECKPOINT_NAME.match(path.name)
+        if match and path.is_file():
+            found.append((int(match[1]), path))
+    return sorted(found)
+
+
+def read_checkpoint_state(path: str | Path) -> dict[str, Any]:
+    """The ``sb3_trust_checkpoint.json`` entry of a checkpoint.
+
+    :raises FileNotFoundError: for a missing file
+    :raises ValueError: if the file is not a complete checkpoint of this format
+    """
+    path = Path(path)
+    _, names = read_model_zip(path)
+    if STATE_ENTRY not in names:
+        raise ValueError(f"{path} is a model zip, not a checkpoint (no {STATE_ENTRY} entry)")
+    with zipfile.ZipFile(path) as archive:
+        try:
+            state = json.loads(archive.read(STATE_ENTRY))
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise ValueError(f"{path} is damaged: its {STATE_ENTRY} entry is not JSON") from error
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        found = state.get("format") if isinstance(state, dict) else None
+        raise ValueError(f"{path} is a checkpoint of format {found!r}; this sb3-trust reads format {CHECKPOINT_FORMAT}")
+    match = CHECKPOINT_NAME.match(path.name)
+    if match is not None and int(match[1]) != state.get("num_timesteps"):
+        raise ValueError(f"{path} holds step {state.get('num_timesteps')}, not the step in its name")
+    return state
+
+
+def checkpoint_problem(path: str | Path) -> str | None:
+    """Why ``path`` is not a complete checkpoint, or ``None`` if it is one."""
+    try:
+        read_checkpoint_state(path)
+    except (OSError, ValueError) as error:
+        return str(error)
+    return None
+
+
+def latest_checkpoint(folder: str | Path, *, skipped: list[tuple[Path, str]] | None = None) -> Path | None:
+    """The complete checkpoint of the most steps in ``folder``, or ``None``.
+
+    :param skipped: if given, receives ``(path, problem)`` of each newer file that was not complete
+    """
+    for _, path in reversed(list_checkpoints(folder)):
+        problem = checkpoint_problem(path)
+        if problem is None:
+            return path
+        if skipped is not None:
+            skipped.append((path, problem))
+    return None
+
+
+# --- loading --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class Checkpoint:
+    """A loaded checkpoint; continue its run with
+    ``checkpoint.model.learn(checkpoint.remaining_timesteps, reset_num_timesteps=False, ...)``."""
+
+    model: BaseAlgorithm
+    path: Path
+    num_timesteps: int
+    total_timesteps: int
+    metadata: dict[str, Any]
+    """What the run stored with it (``sb3-trust train``: its settings)."""
+    logger_values: dict[str, Any]
+    """Values recorded but not yet written when it was taken; see :func:`restore_logger_values`."""
+
+    @property
+    def remaining_timesteps(self) -> int:
+        """Steps to ``learn`` for the run to end where it would have ended without the interruption."""
+        return max(self.total_timesteps - self.num_timesteps, 0)
+
+
+def load_checkpoint(
+    source: str | Path,
+    env: GymEnv | None = None,
+    *,
+    device: th.device | str = "auto",
+    algo_class: type[BaseAlgorithm] | None = None,
+) -> Checkpoint:
+    """Load a checkpoint, or the newest complete one in a folder, to continue training on ``env``.
+
+    With ``env``, the generators are restored and ``env`` is reseeded with :func:`resume_seed` (if the model
+    has a seed); ``env`` is wrapped in the checkpoint's ``VecNormalize`` when it has one (pass the environment
+    without ``VecNormalize``). Without ``env`` the model can predict but not learn, as with SB3's ``load``::
+
+        checkpoint = load_checkpoint("checkpoints/", env=make_vec_env("CartPole-v1", n_envs=4))
+        checkpoint.model.learn(
+            checkpoint.remaining_timesteps,
+            reset_num_timesteps=False,
+            callback=ResumableCheckpointCallback("checkpoints/", save_every=10_000),
+        )
+
+    :param algo_class: the model's class (default: the one recorded in the checkpoint)
+    :raises FileNotFoundError: for a missing path
+    :raises ValueError: if ``source`` is not a complete checkpoint, or a folder without one
+    """
+    path = Path(source)
+    if path.is_dir():
+        skipped: list[tuple[Path, str]] = []
+        found = latest_checkpoint(path, skipped=skipped)
+        if found is None:
+            reason = f" ({skipped[0][0].name}: {skipped[0][1]})" if skipped else ""
+            raise ValueError(f"{path} holds no complete checkpoint{reason}")
+        path = found
+    elif not path.exists():
+        raise FileNotFoundError(f"checkpoint {path} does not exist")
+    state = read_checkpoint_state(path)
+    algo_class = algo_class or _algorithm_class(state.get("algorithm", ""), path)
+    if env is not None:
+        with zipfile.ZipFile(path) as archive:
+            statistics = archive.read(VEC_NORMALIZE_ENTRY) if VEC_NORMALIZE_ENTRY in archive.namelist() else None
+        if statistics is not None:
+            if not isinstance(env, VecEnv) or isinstance(env, VecNormalize):
+                raise ValueError(
+                    f"{path} holds VecNormalize statistics: pass a VecEnv without VecNormalize (it is restored)"
+                )
+            vec_normalize = pickle.loads(statistics)
+            vec_normalize.set_venv(env)
+            env = vec_normalize
+    model = algo_class.load(path, env=env, device=device)
+    if env is not None:
+        restore_rng_state(state["rng"], model)
+        if model.seed is not None:
+            model.get_env().seed(resume_seed(model.seed, model.num_timesteps))  # type: ignore[union-attr]
+    return Checkpoint(
+        model=model,
+        path=path,
+        num_timesteps=int(state["num_timesteps"]),
+        total_timesteps=int(state["total_timesteps"]),
+        metadata=dict(state.get("metadata") or {}),
+        logger_values=dict(state.get("logger_values") or {}),
+    )
+
+
+def _algorithm_class(name: str, path: Path) -> type[BaseAlgorithm]:
+    module_name, _, qualname = name.partition(":")
+    found: Any = None
+    with contextlib.suppress(ImportError):
+        found = importlib.import_module(module_name)
+        for part in qualname.split("."):
+            found = getattr(found, part, None)
+    if not (isinstance(found, type) and issubclass(found, BaseAlgorithm)):
+        raise ValueError(f"{path} records the algorithm {name!r}, which cannot be imported here; pass algo_class")
+    return found
+
+
+# --- the callback ---------------------------------------------------------------------------------------
+
+
+class TrainingInterrupted(KeyboardInterrupt):
+    """Training stopped on a signal after saving a checkpoint (a ``KeyboardInterrupt``, so that
+    ``except Exception`` does not swallow it)."""
+
+    def __init__(self, signal_number: int, checkpoint: Path | None, num_timesteps: int | None = None) -> None:
+        self.signal_number = signal_number
+        self.checkpoint = checkpoint
+        self.num_timesteps = num_timesteps
+        saved = f"; checkpoint {checkpoint}" if checkpoint is not None else "; no checkpoint saved"
+        super().__init__(f"training interrupted by {self.signal_name}{saved}")
+
+    @property
+    def signal_name(self) -> str:
+        return signal.Signals(self.signal_number).name
+
+    @property
+    def exit_status(self) -> int:
+        """The shell's status of a process ended by the signal: 128 + its number (130 SIGINT, 143 SIGTERM)."""
+        return 128 + self.signal_number
+
+
+class ResumableCheckpointCallback(BaseCallback):
+    """Save resumable checkpoints (see :mod:`sb3_trust.common.checkpoints`) while training, and a final one
+    on SIGINT (Ctrl-C) or SIGTERM.
+
+    ::
+
+        model.learn(1_000_000, callback=ResumableCheckpointCallback("checkpoints/", save_every=50_000))
+
+    A checkpoint is written at the first rollout start at or after each multiple of ``save_every`` steps, and
+    when training ends. On SIGINT or SIGTERM training stops at the next step, a checkpoint of the last
+    consistent state is written (the parameters after the last update, with the step count at that update),
+    and ``learn`` raises :class:`TrainingInterrupted` (``raise_on_interrupt=False``: it returns, and
+    :attr:`interrupted` holds the signal). A second signal while stopping acts at once, without saving;
+    the checkpoints already written stay intact. Resume with :func:`load_checkpoint`.
+
+    One run writes into a folder: a model that starts training behind a complete checkpoint in ``folder``
+    (a checkpoint of a later step) is refused, so that resuming never continues the wrong run.
+
+    :param folder: where the checkpoints go
+    :param save_every: steps between checkpoints; ``None``: only on a signal
+    :param keep: how many of the newest checkpoints to keep (older ones are removed)
+    :param metadata: JSON values saved with every checkpoint
+    :param catch_signals: handle SIGINT and SIGTERM while ``learn`` runs (in the main thread only: Python
+        delivers signals there)
+    :param raise_on_interrupt: raise :class:`TrainingInterrupted` out of ``learn`` after a signal
+    :param verbose: 1: print a line on stderr when a signal arrives
+    """
+
+    def __init__(
+        self,
+        folder: str | Path,
+        save_every: int | None = None,
+        *,
+        keep: int = 3,
+        metadata: Mapping[str, Any] | None = None,
+        catch_signals: bool = True,
+        raise_on_interrupt: bool = True,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose=verbose)
+        if save_every is not None and (isinstance(save_every, bool) or not isinstance(save_every, int)):
+            raise ValueError(f"save_every must be a positive integer or None, got {save_every!r}")
+        if save_every is not None and save_every < 1:
+            raise ValueError(f"save_every must be a positive integer or None, got {save_every!r}")
+        if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
+            raise ValueError(f"keep must be a positive integer, got {keep!r}")
+        self.folder = Path(folder)
+        self.save_every = save_every
+        self.keep = keep
+        self.metadata = dict(metadata or {})
+        self.catch_signals = catch_signals
+        self.raise_on_interrupt = raise_on_interrupt
+        self.interrupted: int | None = None
+        """The signal that stopped training, or ``None``."""
+        self.last_checkpoint: Path | None = None
+        """The newest checkpoint this callback wrote (or resumed from)."""
+        self._saved_steps: int | None = None
+        self._state: TrainingState | None = None
+        self._in_rollout = False
+        self._previous_handlers: dict[int, Any] = {}
+
+    # --- training hooks (SB3 calls these) ---
+
+    def _on_training_start(self) -> None:
+        self.interrupted = None
+        self._in_rollout = False
+        self._total_timesteps = int(self.model._total_timesteps)
+        steps = self.model.num_timesteps
+        remove_temporaries(self.folder, lambda name: CHECKPOINT_NAME.match(name) is not None)
+        self._saved_steps = None
+        later = []
+        for saved_steps, path in list_checkpoints(self.folder):
+            problem = checkpoint_problem(path)
+            if problem is not None and saved_steps >= steps:
+                # a damaged file would otherwise count among the `keep` newest
+                path.replace(path.with_name(path.name + DAMAGED_SUFFIX))
+                self._log(f"set aside damaged checkpoint {path} ({problem})")
+            elif problem is None and saved_steps > steps:
+                later.append(saved_steps)
+            elif problem is None and saved_steps == steps:
+                self._saved_steps, self.last_checkpoint = steps, path
+        if later:
+            raise ValueError(
+                f"{self.folder} holds a checkpoint of step {later[-1]}, later than this model's step {steps}: "
+                "write this run's checkpoints into another folder, or resume from that checkpoint"
+            )
+        self._state = TrainingState.capture(self.model)
+        self._install_signal_handlers()
+
+    def _on_rollout_start(self) -> None:
+        # right after an update (or at the start): parameters, statistics and counters belong to one step
+        self._in_rollout = True
+        self._state = TrainingState.capture(self.model)
+        steps = self.model.num_timesteps
+        due = self.save_every is not None and self._last_multiple(steps) > self._last_multiple(self._saved_steps)
+        if due or self.interrupted is not None:
+            self._save(self._state)
+
+    def _on_step(self) -> bool:
+        return self.interrupted is None
+
+    def _on_rollout_end(self) -> None:
+        self._in_rollout = False
+
+    def _on_training_end(self) -> None:
+        # in the middle of a rollout (a signal, or another callback stopped training): the rollout start's
+        # state; after an update: the current one
+        state = self._state if self._in_rollout and self._state is not None else TrainingState.capture(self.model)
+        try:
+            if self.interrupted is not None or self.save_every is not None:
+                self._save(state)
+        finally:
+            self._restore_signal_handlers()
+        if self.interrupted is not None and self.raise_on_interrupt:
+            raise TrainingInterrupted(self.interrupted, self.last_checkpoint, state.num_timesteps)
+
+    # --- saving ---
+
+    def _last_multiple(self, steps: int | None) -> int:
+        return -1 if steps is None or self.save_every is None else steps // self.save_every
+
+    def _save(self, state: TrainingState) -> None:
+        if self._saved_steps == state.num_timesteps:
+            return
+        _flush_logger(self.model.logger)  # TensorBoard's events up to this step reach the disk
+        self.last_checkpoint = save_checkpoint(
+            self.model, self.folder, total_timesteps=self._total_timesteps, metadata=self.metadata, state=state
+        )
+        self._saved_steps = state.num_timesteps
+        for _, path in list_checkpoints(self.folder)[: -self.keep]:
+            path.unlink(missing_ok=True)
+
+    # --- signals ---
+
+    def _install_signal_handlers(self) -> None:
+        if not self.catch_signals or threading.current_thread() is not threading.main_thread():
+            return
+        for number in SIGNALS:
+            self._previous_handlers[number] = signal.signal(number, self._handle_signal)
+
+    def _restore_signal_handlers(self) -> None:
+        for number, handler in self._previous_handlers.items():
+            signal.signal(number, handler if handler is not None else signal.SIG_DFL)
+        self._previous_handlers = {}
+
+    def _handle_signal(self, number: int, _frame: FrameType | None) -> None:
+        if self.interrupted is None:
+            self.interrupted = number
+        self._restore_signal_handlers()  # a second signal acts at once, as it would without this callback
+        self._log(
+            f"{signal.Signals(number).name} received: stopping at the next step and saving a checkpoint "
+            f"(send it again to stop at once, without saving)"
+        )
+
+    def _log(self, message: str) -> None:
+        if self.verbose >= 1:
+            print(message, file=sys.stderr, flush=True)
+
+
+def _flush_logger(logger: Logger) -> None:
+    for output in logger.output_formats:
+        writer = getattr(output, "writer", None)  # SB3's TensorBoardOutputFormat holds a SummaryWriter
+        flush = getattr(writer, "flush", None)
+        if callable(flush):
+            flush()
+
+
+__all__ = [
+    "Checkpoint",
+    "ResumableCheckpointCallback",
+    "TrainingInterrupted",
+    "TrainingState",
+    "atomic_write_bytes",
+    "checkpoint_path",
+    "checkpoint_problem",
+    "latest_checkpoint",
+    "list_checkpoints",
+    "load_checkpoint",
+    "read_checkpoint_state",
+    "remove_temporaries",
+    "restore_logger_values",
+    "resume_seed",
+]
