@@ -13,6 +13,7 @@ with contextlib.redirect_stderr(io.StringIO()):
     import gymnasium_robotics
 
 from sb3_trust.a2c import A2C
+from sb3_trust.common.checkpoints import ResumableCheckpointCallback, TrainingInterrupted, load_checkpoint
 from sb3_trust.common.non_finite import NonFiniteError
 from sb3_trust.common.vec_env import LeanDummyVecEnv
 from sb3_trust.ppo import PPO
@@ -22,4 +23,14 @@ gym.register_envs(gymnasium_robotics)
 
 __version__ = "0.1.0"
 
-__all__ = ["A2C", "PPO", "TRPO", "LeanDummyVecEnv", "NonFiniteError", "__version__"]
+__all__ = [
+    "A2C",
+    "PPO",
+    "TRPO",
+    "LeanDummyVecEnv",
+    "NonFiniteError",
+    "ResumableCheckpointCallback",
+    "TrainingInterrupted",
+    "__version__",
+    "load_checkpoint",
+]

@@ -246,12 +246,15 @@ def _print_train_result(result: TrainResult) -> None:
             "outputs"
         )
         return
-    if result.resumed_from is not None:
-        print(f"resumed from {result.resumed_from} (step {result.resumed_at})")
-    print(
-        f"trained {run.algo.upper()} on {run.env_id}: {result.n_timesteps} steps in {result.seconds:.1f} s "
-        f"({result.steps_per_second:.0f} steps/s), seed {result.run.seed}"
-    )
+    if result.outputs_only:
+        print(f"training had finished at {result.n_timesteps} steps; wrote the outputs missing from {result.output}")
+    else:
+        if result.resumed_from is not None:
+            print(f"resumed from {result.resumed_from} (step {result.resumed_at})")
+        print(
+            f"trained {run.algo.upper()} on {run.env_id}: {result.n_timesteps} steps in {result.seconds:.1f} s "
+            f"({result.steps_per_second:.0f} steps/s), seed {result.run.seed}"
+        )
     success = "" if evaluation.success_rate is None else f", success rate {evaluation.success_rate:.2f}"
     print(
         f"final evaluation ({_episodes(evaluation.n_episodes)}, deterministic): return "

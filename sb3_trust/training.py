@@ -333,6 +333,8 @@ class TrainResult:
     """The checkpoint (or, when only the outputs were left to write, the model) a resumed run started from."""
     resumed_at: int | None = None
     """The step count the resumed run started from."""
+    outputs_only: bool = False
+    """``resume`` found the run's training finished (``model.zip`` written) and wrote only its missing outputs."""
     already_finished: bool = False
     """``resume`` found the run finished, outputs and all, and did nothing."""
 
@@ -449,7 +451,7 @@ def resume(
     if path is None:
         raise BadInput(
             f"--resume {folder}: no complete checkpoint in {folder / CHECKPOINT_FOLDER} (the run stopped before "
-            "its first one); start it again"
+            "its first one); start it again with another --output"
         )
     state = read_checkpoint_state(path)
     settings = dict(state.get("metadata") or {})
@@ -473,6 +475,7 @@ def resume(
         raise BadInput(f"--resume {folder}: {error}") from error
     model = checkpoint.model
     steps = checkpoint.num_timesteps
+    print(f"sb3-trust: resuming from {path} (step {steps} of {checkpoint.total_timesteps})", file=sys.stderr)
     n_steps, n_envs = getattr(model, "n_steps", 1), model.n_envs
     logger = _continued_logger(folder, steps, log_stdout=log_stdout, iterations=steps // (n_steps * n_envs))
     model.set_logger(logger)
@@ -627,6 +630,7 @@ def _finish_from_model(
         evaluation=evaluation,
         resumed_from=model_path,
         resumed_at=model.num_timesteps,
+        outputs_only=True,
     )
 
 

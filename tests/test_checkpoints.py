@@ -6,9 +6,15 @@ Runs are tiny: PPO on CartPole-v1 with 2 environments x 32 steps (rollouts of 64
 
 from __future__ import annotations
 
+import csv
+import math
 import os
+import random
 import re
 import signal
+import subprocess
+import sys
+import time
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -22,6 +28,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_trust import PPO, TRPO
+from sb3_trust.cli import main
 from sb3_trust.common.checkpoints import (
     DAMAGED_SUFFIX,
     STATE_ENTRY,
@@ -282,3 +289,355 @@ def test_load_checkpoint_errors(tmp_path):
     TRPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32).save(tmp_path / "model.zip")
     with pytest.raises(ValueError, match="is a model zip, not a checkpoint"):
         load_checkpoint(tmp_path / "model.zip")
+
+
+# --- sb3-trust train in a subprocess: kill -9, SIGINT, SIGTERM --------------------------------------------------
+
+# Runs `sb3-trust train` (cli.main) after optional hooks that make a moment last, so that the test can kill
+# the process right then: the n-th checkpoint write stops half-way (half the zip is in its temporary file,
+# cut at the fsync before the rename), or the final evaluation hangs (model.zip written, evaluation.json not).
+DRIVER = r"""
+import os, re, sys, time
+from pathlib import Path
+
+marker = os.environ.get("SB3_TRUST_TEST_MARKER", "")
+hang_at_write = int(os.environ.get("SB3_TRUST_TEST_HANG_AT_WRITE", "0"))
+if hang_at_write:
+    real_fsync, writes = os.fsync, []
+
+    def fsync(descriptor):
+        name = os.readlink(f"/proc/self/fd/{descriptor}")
+        if re.search(r"/\.checkpoint_\d+_steps\.zip\.\d+\.tmp$", name):
+            writes.append(name)
+            if len(writes) == hang_at_write:
+                os.ftruncate(descriptor, os.fstat(descriptor).st_size // 2)
+                Path(marker).write_text(name)
+                time.sleep(600)
+        real_fsync(descriptor)
+
+    os.fsync = fsync
+if os.environ.get("SB3_TRUST_TEST_HANG_IN_EVALUATION"):
+    import sb3_trust.training as training
+
+    def evaluate(*args, **kwargs):
+        Path(marker).write_text("evaluating")
+        time.sleep(600)
+
+    training.evaluate = evaluate
+
+from sb3_trust.cli import main
+
+raise SystemExit(main(sys.argv[1:]))
+"""
+TIMEOUT = 120.0  # seconds any one wait may take on a loaded machine
+
+
+def tiny_run(total: int, output: Path, *extra: str) -> list[str]:
+    return [
+        "train", "--algo", "ppo", "--env", "CartPole-v1", "--n-timesteps", str(total), "--seed", "0",
+        "--n-envs", str(N_ENVS), "-p", f"n_steps={N_STEPS}", "batch_size=64", "n_epochs=2",
+        "policy_kwargs=dict(net_arch=[16])", "--no-progress-bar", "--n-eval-episodes", "1",
+        *extra, "--output", str(output),
+    ]  # fmt: skip
+
+
+class Process:
+    """``sb3-trust`` (through DRIVER) in a subprocess, its output in files (a pipe could fill and block it)."""
+
+    def __init__(self, args: list[str], logs: Path, *, new_session: bool = False, **hooks: str) -> None:
+        logs.mkdir(parents=True, exist_ok=True)
+        self.stdout_path, self.stderr_path = logs / "stdout.txt", logs / "stderr.txt"
+        self.marker = logs / "marker"
+        env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+        env.update({f"SB3_TRUST_TEST_{key.upper()}": value for key, value in hooks.items()})
+        env["SB3_TRUST_TEST_MARKER"] = str(self.marker)
+        with self.stdout_path.open("w") as stdout, self.stderr_path.open("w") as stderr:
+            self.popen = subprocess.Popen(
+                [sys.executable, "-c", DRIVER, *args],
+                stdout=stdout,
+                stderr=stderr,
+                env=env,
+                start_new_session=new_session,
+            )
+        self.started = time.monotonic()
+
+    @property
+    def stdout(self) -> str:
+        return self.stdout_path.read_text()
+
+    @property
+    def stderr(self) -> str:
+        return self.stderr_path.read_text()
+
+    def wait_for(self, condition: Callable[[], bool], what: str) -> None:
+        deadline = time.monotonic() + TIMEOUT
+        while not condition():
+            assert self.popen.poll() is None, f"exited ({self.popen.returncode}) before {what}: {self.stderr}"
+            assert time.monotonic() < deadline, f"timed out waiting for {what}: {self.stderr}"
+            time.sleep(0.02)
+
+    def kill(self) -> None:
+        assert self.popen.poll() is None, f"exited before the kill: {self.stderr}"
+        self.popen.kill()  # SIGKILL
+        assert self.popen.wait(timeout=TIMEOUT) == -signal.SIGKILL
+
+    def finish(self) -> int:
+        return self.popen.wait(timeout=TIMEOUT)
+
+
+def newest_step(folder: Path) -> int:
+    found = list_checkpoints(folder / "checkpoints")
+    return found[-1][0] if found else -1
+
+
+def check_resumable(folder: Path, *, total: int, at_least: int) -> int:
+    """After a kill: every file named as a checkpoint is complete, and the newest loads; its step."""
+    named = list_checkpoints(folder / "checkpoints")
+    assert named, "no checkpoint"
+    assert all(checkpoint_problem(path) is None for _, path in named)  # an interrupted write replaced none
+    newest = latest_checkpoint(folder / "checkpoints")
+    assert newest == named[-1][1]
+    state = read_checkpoint_state(newest)
+    assert state["total_timesteps"] == total
+    assert state["metadata"]["run"] == {
+        "algo": "ppo", "env_id": "CartPole-v1", "seed": 0, "vec_env": "dummy", "n_envs": 2, "n_timesteps": total,
+    }  # fmt: skip
+    checkpoint = load_checkpoint(newest)
+    assert checkpoint.model.num_timesteps == state["num_timesteps"] == named[-1][0]
+    assert checkpoint.num_timesteps % ROLLOUT == 0  # taken at a rollout boundary
+    assert checkpoint.num_timesteps >= at_least  # never older than one found before
+    return checkpoint.num_timesteps
+
+
+def resumed_from(process: Process) -> Path | None:
+    found = re.search(r"^sb3-trust: resuming from (\S+) \(step \d+ of \d+\)$", process.stderr, re.MULTILINE)
+    return Path(found[1]) if found else None
+
+
+def progress_steps(folder: Path) -> list[int]:
+    with (folder / "progress.csv").open() as file:
+        return [int(row["time/total_timesteps"]) for row in csv.DictReader(file)]
+
+
+def test_kill_9_at_any_moment_then_resume_ends_at_the_exact_step_count(tmp_path):
+    total = 15_000
+    final = ROLLOUT * math.ceil(total / ROLLOUT)  # 15_040: an uninterrupted run ends at the next whole rollout
+    folder = tmp_path / "run"
+    seed = int(os.environ.get("SB3_TRUST_TEST_SEED", time.time_ns() % 10_000))
+    moments = random.Random(seed)
+    note = f"(kill moments drawn with SB3_TRUST_TEST_SEED={seed})"
+    command = tiny_run(total, folder, "--checkpoint-every", "512")
+
+    # 1. killed while writing its third checkpoint (at step 1536), half of which is on disk
+    first = Process(command, tmp_path / "1", hang_at_write="3")
+    first.wait_for(first.marker.is_file, "the third checkpoint write")
+    first.kill()
+    temporary = Path(first.marker.read_text())
+    assert temporary.parent == folder / "checkpoints"
+    assert temporary.is_file()
+    assert checkpoint_problem(temporary) is not None  # half a zip
+    assert [steps for steps, _ in list_checkpoints(folder / "checkpoints")] == [512, 1024]
+    steps = check_resumable(folder, total=total, at_least=1024)
+    assert steps == 1024
+
+    # 2. resumed, then killed at a random moment in its first 1.5 s (starting up, or training)
+    resume = ["train", "--resume", str(folder), "--no-progress-bar"]
+    second = Process(resume, tmp_path / "2")
+    delay = moments.uniform(0.0, 1.5)
+    second.wait_for(lambda: time.monotonic() - second.started > delay, f"{delay:.2f} s {note}")
+    second.kill()
+    assert resumed_from(second) in (None, folder / "checkpoints" / "checkpoint_1024_steps.zip"), note
+    assert not temporary.exists() or resumed_from(second) is None  # removed once the resumed run starts
+    steps = check_resumable(folder, total=total, at_least=steps)
+
+    # 3. resumed, then killed at a random moment of training: 1 to 4 checkpoints on, then up to 0.3 s more
+    third = Process(resume, tmp_path / "3")
+    target = steps + moments.randint(1, 4) * 512
+    third.wait_for(lambda: newest_step(folder) >= target, f"a checkpoint at step {target} {note}")
+    time.sleep(moments.uniform(0.0, 0.3))
+    third.kill()
+    assert resumed_from(third) == latest_checkpoint_before(steps, folder), note
+    steps = check_resumable(folder, total=total, at_least=target)
+    assert steps < final, note
+
+    # 4. resumed, then killed during the final evaluation: training is over, model.zip is written
+    fourth = Process(resume, tmp_path / "4", hang_in_evaluation="1")
+    fourth.wait_for(fourth.marker.is_file, "the final evaluation")
+    fourth.kill()
+    assert PPO.load(folder / "model.zip").num_timesteps == final
+    assert not (folder / "evaluation.json").exists()
+    assert check_resumable(folder, total=total, at_least=steps) == final  # the checkpoint at the end
+
+    # 5. resumed: writes the missing outputs
+    fifth = Process(resume, tmp_path / "5")
+    assert fifth.finish() == 0, fifth.stderr
+    assert "Traceback" not in fifth.stderr
+    assert f"training had finished at {final} steps; wrote the outputs missing from {folder}" in fifth.stdout
+    for name in ["model.zip", "evaluation.json", "learning_curve.png", "episodes.csv", "progress.csv"]:
+        assert (folder / name).is_file(), name
+    assert PPO.load(folder / "model.zip").num_timesteps == final
+    # the logs hold each step once: rows written after a checkpoint by a killed process were dropped
+    expected_steps = list(range(ROLLOUT, final + 1, ROLLOUT))
+    assert progress_steps(folder) == expected_steps, note
+    with (folder / "progress.csv").open() as file:
+        iterations = [int(row["time/iterations"]) for row in csv.DictReader(file)]
+    assert iterations == list(range(1, len(expected_steps) + 1))
+    assert tensorboard_steps(folder, "time/fps") == expected_steps, note
+    with (folder / "episodes.csv").open() as file:
+        episode_steps = [int(row["timestep"]) for row in csv.DictReader(file)]
+    assert episode_steps == sorted(episode_steps)
+    assert 0 < episode_steps[-1] <= final
+    # CartPole episodes last at least 8 steps: 2 environments finish at most 2 * final / 8 of them
+    assert 10 < len(episode_steps) <= 2 * final // 8
+    # the 3 newest checkpoints are kept, and no temporary file is left
+    assert [steps for steps, _ in list_checkpoints(folder / "checkpoints")][-1] == final
+    assert len(list((folder / "checkpoints").iterdir())) == 3
+    # the train command, then each resume that got as far as loading (the one killed starting up may not have)
+    commands = (folder / "command.txt").read_text().splitlines()
+    assert commands[0].startswith("sb3-trust train --algo ppo --env CartPole-v1 --n-timesteps 15000")
+    assert commands[1:] == [f"sb3-trust train --resume {folder} --no-progress-bar"] * (len(commands) - 1)
+    assert 4 <= len(commands) <= 5
+
+    # 6. resumed once more: nothing to do
+    sixth = Process(resume, tmp_path / "6")
+    assert sixth.finish() == 0, sixth.stderr
+    assert (
+        sixth.stdout.strip()
+        == f"nothing to resume: {folder} finished training at {final} steps and wrote all its outputs"
+    )
+
+
+def latest_checkpoint_before(steps: int, folder: Path) -> Path:
+    return folder / "checkpoints" / f"checkpoint_{steps}_steps.zip"
+
+
+def tensorboard_steps(folder: Path, tag: str) -> list[int]:
+    """The steps of ``tag``'s events in the folder's event files as TensorBoard shows them (a restarted
+    writer's ``purge_step`` hides the earlier files' events from that step on)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    accumulator = EventAccumulator(str(folder))
+    accumulator.Reload()
+    return [event.step for event in accumulator.Scalars(tag)]
+
+
+def test_sigint_and_sigterm_save_a_checkpoint_and_exit_cleanly(tmp_path):
+    # SIGINT as Ctrl-C sends it: to the whole process group, subprocess environments included
+    interrupted = Process(
+        tiny_run(20_000, tmp_path / "sigint", "--vec-env", "subproc"), tmp_path / "sigint_logs", new_session=True
+    )
+    # SIGTERM as `kill` sends it: to the main process only
+    terminated = Process(tiny_run(8_000, tmp_path / "sigterm"), tmp_path / "sigterm_logs")
+    # each signalled once its run has written three rows (three updates) of progress.csv
+    pending: dict[Process, Callable[[int], None]] = {
+        interrupted: lambda pid: os.killpg(pid, signal.SIGINT),
+        terminated: lambda pid: os.kill(pid, signal.SIGTERM),
+    }
+    deadline = time.monotonic() + TIMEOUT
+    while pending:
+        for process, send in list(pending.items()):
+            assert process.popen.poll() is None, f"exited before the signal: {process.stderr}"
+            if len(progress_rows(Path(process.popen.args[-1]))) >= 3:  # --output is the last argument
+                send(process.popen.pid)
+                del pending[process]
+        assert time.monotonic() < deadline, "timed out waiting for three updates"
+        time.sleep(0.02)
+    for process, name, status, total in [(interrupted, "SIGINT", 130, 20_000), (terminated, "SIGTERM", 143, 8_000)]:
+        folder = Path(process.popen.args[-1])
+        assert process.finish() == status, process.stderr
+        assert "Traceback" not in process.stderr
+        assert process.stdout == ""
+        lines = process.stderr.splitlines()
+        assert lines[0] == (
+            f"{name} received: stopping at the next step and saving a checkpoint (send it again to stop at once, "
+            "without saving)"
+        )
+        found = re.fullmatch(
+            rf"sb3-trust: interrupted by {name}; saved the state after step (\d+) to (\S+); "
+            rf"resume with: sb3-trust train --resume {re.escape(str(folder))}",
+            lines[-1],
+        )
+        assert found, lines
+        assert len(lines) == 2
+        steps, path = int(found[1]), Path(found[2])
+        assert [path] == [checkpoint for _, checkpoint in list_checkpoints(folder / "checkpoints")]
+        assert check_resumable_signal(path, total=total) == steps
+        assert 3 * ROLLOUT <= steps < total
+        assert max(progress_steps(folder)) >= steps  # the logs reached the disk
+        assert not (folder / "model.zip").exists()
+
+    # the SIGTERM run resumed: ends where it would have, each step logged once
+    folder = tmp_path / "sigterm"
+    resumed = Process(["train", "--resume", str(folder), "--no-progress-bar"], tmp_path / "resume_logs")
+    assert resumed.finish() == 0, resumed.stderr
+    final = ROLLOUT * math.ceil(8_000 / ROLLOUT)
+    assert f"trained PPO on CartPole-v1: {final} steps in " in resumed.stdout
+    assert PPO.load(folder / "model.zip").num_timesteps == final
+    assert progress_steps(folder) == list(range(ROLLOUT, final + 1, ROLLOUT))
+
+
+def progress_rows(folder: Path) -> list[str]:
+    path = folder / "progress.csv"
+    return path.read_text().splitlines()[1:] if path.is_file() else []
+
+
+def check_resumable_signal(path: Path, *, total: int) -> int:
+    state = read_checkpoint_state(path)
+    assert state["total_timesteps"] == total
+    model = load_checkpoint(path).model
+    assert model.num_timesteps == state["num_timesteps"]
+    assert model.num_timesteps % ROLLOUT == 0
+    assert model._n_updates == 2 * model.num_timesteps // ROLLOUT  # the parameters are those of that step
+    return model.num_timesteps
+
+
+# --- the command line's resume errors ------------------------------------------------------------------------
+
+
+@pytest.fixture
+def run_folder_without_checkpoint(tmp_path) -> Path:
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "config.yml").write_text("CartPole-v1:\n  n_timesteps: 1000\n")
+    return folder
+
+
+TRAIN_NEW = ["--algo", "ppo", "--env", "CartPole-v1"]
+# case: (arguments after `train`, text of the one stderr line); {run} holds config.yml only, {tmp} is its parent
+BAD_RESUME_INPUTS = {
+    "run option with resume": (
+        ["--resume", "{run}", "--algo", "ppo"],
+        "--resume continues the run recorded in {run} with its own settings; drop --algo",
+    ),
+    "override with resume": (["--resume", "{run}", "-p", "gamma=0.9"], "with its own settings; drop -p"),
+    "missing folder": (["--resume", "{tmp}/absent"], "--resume {tmp}/absent: no such folder"),
+    "not a run folder": (
+        ["--resume", "{tmp}"],
+        "--resume {tmp}: not the output folder of 'sb3-trust train' (no config.yml)",
+    ),
+    "no checkpoint": (
+        ["--resume", "{run}"],
+        "--resume {run}: no complete checkpoint in {run}/checkpoints (the run stopped before its first one)",
+    ),
+    "no algorithm": (["--env", "CartPole-v1"], "the following arguments are required: --algo (or --resume DIR)"),
+    "checkpoint every 0": (
+        [*TRAIN_NEW, "--checkpoint-every", "0"],
+        "argument --checkpoint-every: expected a positive integer, got '0'",
+    ),
+    "keep -1": ([*TRAIN_NEW, "--keep-checkpoints", "-1"], "argument --keep-checkpoints: expected a positive integer"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_RESUME_INPUTS))
+def test_bad_resume_input(run_folder_without_checkpoint, capsys, case):
+    arguments, message = BAD_RESUME_INPUTS[case]
+    run, tmp = run_folder_without_checkpoint, run_folder_without_checkpoint.parent
+    assert main(["train", *(argument.format(run=run, tmp=tmp) for argument in arguments)]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("sb3-trust: error: ")
+    assert message.format(run=run, tmp=tmp) in lines[0]
+    assert captured.out == ""
+    assert sorted(path.name for path in tmp.iterdir()) == ["run"]  # nothing written
+    assert sorted(path.name for path in run.iterdir()) == ["config.yml"]

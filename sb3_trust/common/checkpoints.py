@@ -530,6 +530,7 @@ class ResumableCheckpointCallback(BaseCallback):
         self.last_checkpoint: Path | None = None
         """The newest checkpoint this callback wrote (or resumed from)."""
         self._saved_steps: int | None = None
+        self._start_steps = 0
         self._state: TrainingState | None = None
         self._in_rollout = False
         self._previous_handlers: dict[int, Any] = {}
@@ -540,7 +541,7 @@ class ResumableCheckpointCallback(BaseCallback):
         self.interrupted = None
         self._in_rollout = False
         self._total_timesteps = int(self.model._total_timesteps)
-        steps = self.model.num_timesteps
+        steps = self._start_steps = self.model.num_timesteps
         remove_temporaries(self.folder, lambda name: CHECKPOINT_NAME.match(name) is not None)
         self._saved_steps = None
         later = []
@@ -567,7 +568,10 @@ class ResumableCheckpointCallback(BaseCallback):
         self._in_rollout = True
         self._state = TrainingState.capture(self.model)
         steps = self.model.num_timesteps
-        due = self.save_every is not None and self._last_multiple(steps) > self._last_multiple(self._saved_steps)
+        # due at the first rollout start at or after each multiple of save_every past the last one saved (or
+        # past the step training started from: a checkpoint of that step is not new)
+        reference = max(self._start_steps, self._saved_steps or 0)
+        due = self.save_every is not None and steps // self.save_every > reference // self.save_every
         if due or self.interrupted is not None:
             self._save(self._state)
 
@@ -590,9 +594,6 @@ class ResumableCheckpointCallback(BaseCallback):
             raise TrainingInterrupted(self.interrupted, self.last_checkpoint, state.num_timesteps)
 
     # --- saving ---
-
-    def _last_multiple(self, steps: int | None) -> int:
-        return -1 if steps is None or self.save_every is None else steps // self.save_every
 
     def _save(self, state: TrainingState) -> None:
         if self._saved_steps == state.num_timesteps:
