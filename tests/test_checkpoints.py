@@ -447,7 +447,6 @@ def test_kill_9_at_any_moment_then_resume_ends_at_the_exact_step_count(tmp_path)
     second.wait_for(lambda: time.monotonic() - second.started > delay, f"{delay:.2f} s {note}")
     second.kill()
     assert resumed_from(second) in (None, folder / "checkpoints" / "checkpoint_1024_steps.zip"), note
-    assert not temporary.exists() or resumed_from(second) is None  # removed once the resumed run starts
     steps = check_resumable(folder, total=total, at_least=steps)
 
     # 3. resumed, then killed at a random moment of training: 1 to 4 checkpoints on, then up to 0.3 s more
@@ -457,6 +456,7 @@ def test_kill_9_at_any_moment_then_resume_ends_at_the_exact_step_count(tmp_path)
     time.sleep(moments.uniform(0.0, 0.3))
     third.kill()
     assert resumed_from(third) == latest_checkpoint_before(steps, folder), note
+    assert not temporary.exists()  # the half-written file, removed when training resumed
     steps = check_resumable(folder, total=total, at_least=target)
     assert steps < final, note
 
