@@ -868,8 +868,11 @@ def detect_algorithm(data: Mapping[str, Any]) -> str | None:
 
 
 def recorded_env(model_path: Path) -> tuple[str, tuple[WrapperSpec, ...]] | None:
-    """The environment (and wrappers) recorded in ``config.yml`` beside a model, if it names exactly one."""
+    """The environment (and wrappers) recorded in ``config.yml`` beside a model (or, for a checkpoint, in its
+    run's folder), if it names exactly one."""
     config = model_path.parent / "config.yml"
+    if not config.is_file() and model_path.parent.name == CHECKPOINT_FOLDER:
+        config = model_path.parent.parent / "config.yml"
     if not config.is_file():
         return None
     zoo = load_zoo_file(config)
@@ -907,7 +910,8 @@ def evaluate_zip(
     """Evaluate a model zip of sb3-trust's, SB3's or sb3-contrib's TRPO, PPO or A2C.
 
     The algorithm is told from the zip (``algo`` must agree with it; it is needed only when the zip does not
-    tell), the environment defaults to the one in ``config.yml`` beside the zip.
+    tell), the environment defaults to the one in ``config.yml`` beside the zip (or in the run folder of a
+    checkpoint).
 
     :raises BadInput: for a missing or foreign file, an algorithm other than ``algo``, an unknown environment,
         or an environment whose spaces differ from the model's

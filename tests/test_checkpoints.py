@@ -7,6 +7,7 @@ Runs are tiny: PPO on CartPole-v1 with 2 environments x 32 steps (rollouts of 64
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import random
@@ -91,7 +92,6 @@ class Probe(BaseCallback):
                 "num_timesteps": self.model.num_timesteps,
                 "episode_num": self.model._episode_num,
                 "policy": policy_state(self.model),
-                "torch_rng": th.get_rng_state().clone(),
             }
         )
 
@@ -178,7 +178,8 @@ def test_sigint_in_the_middle_of_a_rollout_saves_the_state_of_the_last_update(tm
     assert checkpoint.num_timesteps == checkpoint.model.num_timesteps == 128
     assert tensors_equal(policy_state(checkpoint.model), start["policy"])
     assert checkpoint.model._episode_num == start["episode_num"]
-    assert th.equal(th.get_rng_state(), start["torch_rng"])
+    assert interruption.checkpoint is not None
+    assert rng_state(checkpoint.model) == read_checkpoint_state(interruption.checkpoint)["rng"]  # restored
     assert checkpoint.remaining_timesteps == 10 * ROLLOUT - 128
 
 
@@ -419,7 +420,7 @@ def progress_steps(folder: Path) -> list[int]:
         return [int(row["time/total_timesteps"]) for row in csv.DictReader(file)]
 
 
-def test_kill_9_at_any_moment_then_resume_ends_at_the_exact_step_count(tmp_path):
+def test_kill_9_at_any_moment_then_resume_ends_at_the_exact_step_count(tmp_path, capsys):
     total = 15_000
     final = ROLLOUT * math.ceil(total / ROLLOUT)  # 15_040: an uninterrupted run ends at the next whole rollout
     folder = tmp_path / "run"
@@ -497,6 +498,11 @@ def test_kill_9_at_any_moment_then_resume_ends_at_the_exact_step_count(tmp_path)
     assert commands[0].startswith("sb3-trust train --algo ppo --env CartPole-v1 --n-timesteps 15000")
     assert commands[1:] == [f"sb3-trust train --resume {folder} --no-progress-bar"] * (len(commands) - 1)
     assert 4 <= len(commands) <= 5
+
+    # a checkpoint is a model zip: eval finds its environment in the run's folder
+    newest = latest_checkpoint(folder / "checkpoints")
+    assert main(["eval", str(newest), "--n-episodes", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["env_id"] == "CartPole-v1"
 
     # 6. resumed once more: nothing to do
     sixth = Process(resume, tmp_path / "6")

@@ -5,8 +5,9 @@ parameters with the in-model normalization statistics, the optimizers' states, `
 ``_n_updates``, ``_episode_num``, the episode-info buffers, schedules and every hyperparameter), so
 ``TRPO.load`` and ``sb3-trust eval`` read it as any model, plus two entries ``save`` leaves out:
 
-- ``sb3_trust_checkpoint.json``: the step count training runs to, the random-number generators' states
-  (Python's, NumPy's global, torch's, the action space's), the logger's values recorded but not yet written
+- ``sb3_trust_checkpoint.json``: the step count training runs to, the random-number generators' states when
+  it is written (Python's, NumPy's global, torch's, the action space's), the logger's values recorded but not
+  yet written
   (SB3 writes an update's ``train/`` values with the next rollout's row), the algorithm's class, and the
   caller's metadata;
 - ``vec_normalize.pkl``: the ``VecNormalize`` statistics, when the model's environment has them.
@@ -14,7 +15,9 @@ parameters with the in-model normalization statistics, the optimizers' states, `
 Checkpoints are taken where the model is consistent: at a rollout's start, right after an update, when the
 parameters, statistics and counters all belong to the same step. A checkpoint asked for in the middle of a
 rollout (a signal, or another callback stopping training) holds the state of the rollout's start: collection
-changes no parameter or in-model statistic, and the counters, buffers and generators are those recorded then.
+changes no parameter or in-model statistic, and the counters and buffers are those recorded then (recording
+them costs microseconds per rollout; the generators are saved as they are, any state of theirs is a valid
+continuation).
 
 Writing is atomic: the zip is built in memory, written to ``.checkpoint_<steps>_steps.zip.<pid>.tmp`` in the
 same folder, flushed to disk (``fsync``), and renamed over the final name (``os.replace``), then the folder is
@@ -208,7 +211,6 @@ class TrainingState:
     episode_num: int
     ep_info_buffer: deque | None
     ep_success_buffer: deque | None
-    rng: dict[str, Any]
     logger_values: dict[str, Any]
     vec_normalize: bytes | None = field(default=None, repr=False)
 
@@ -221,14 +223,14 @@ class TrainingState:
             episode_num=model._episode_num,
             ep_info_buffer=_copy_deque(model.ep_info_buffer),
             ep_success_buffer=_copy_deque(model.ep_success_buffer),
-            rng=rng_state(model),
             logger_values=logger_values(logger) if logger is not None else {},
             vec_normalize=pickle.dumps(vec_normalize) if vec_normalize is not None else None,
         )
 
 
 def _copy_deque(buffer: deque | None) -> deque | None:
-    return None if buffer is None else deque((dict(item) for item in buffer), maxlen=buffer.maxlen)
+    # SB3 appends new dicts and never changes one: a shallow copy keeps the contents
+    return None if buffer is None else deque(buffer, maxlen=buffer.maxlen)
 
 
 def _version() -> str:
@@ -250,8 +252,8 @@ def save_checkpoint(
 
     :param total_timesteps: the step count the run trains to (default: that of the model's last ``learn``)
     :param metadata: JSON values stored with the checkpoint (``sb3-trust train`` stores its run's settings)
-    :param state: the counters, buffers and generators to save in place of the current ones (the state of
-        the rollout's start, for a checkpoint taken in the middle of a rollout); default: the current ones
+    :param state: the counters and buffers to save in place of the current ones (the state of the rollout's
+        start, for a checkpoint taken in the middle of a rollout); default: the current ones
     :return: the checkpoint's path, ``folder/checkpoint_<steps>_steps.zip``
     """
     state = state or TrainingState.capture(model)
@@ -274,7 +276,7 @@ def save_checkpoint(
         "num_timesteps": state.num_timesteps,
         "total_timesteps": int(total_timesteps if total_timesteps is not None else model._total_timesteps),
         "saved_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "rng": state.rng,
+        "rng": rng_state(model),
         "logger_values": state.logger_values,
         "metadata": dict(metadata or {}),
     }
