@@ -227,6 +227,28 @@ def test_a_resumed_run_ends_at_the_uninterrupted_step_count_and_is_reproducible(
     assert tensors_equal(finals[0], finals[1])
 
 
+def test_signals_after_learn_failed_are_not_swallowed(tmp_path):
+    # learn() left by an exception never calls on_training_end: the callback's handlers are still installed
+    def fail() -> None:
+        raise ArithmeticError("a failing update")
+
+    model = small_ppo()
+    model.train = fail  # type: ignore[method-assign]
+    with pytest.raises(ArithmeticError):
+        model.learn(2 * ROLLOUT, callback=ResumableCheckpointCallback(tmp_path))
+
+    # Ctrl-C outside learn() is Python's KeyboardInterrupt again, and then the default handler is back
+    def interrupt_this_process() -> None:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1)  # the handler runs at the next bytecode; the sleep bounds the wait if it does not raise
+
+    with pytest.raises(KeyboardInterrupt) as raised:
+        interrupt_this_process()
+    assert type(raised.value) is KeyboardInterrupt
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert list_checkpoints(tmp_path) == []
+
+
 # --- finding the newest complete checkpoint ---------------------------------------------------------------------
 
 

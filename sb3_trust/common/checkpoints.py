@@ -621,14 +621,26 @@ class ResumableCheckpointCallback(BaseCallback):
             signal.signal(number, handler if handler is not None else signal.SIG_DFL)
         self._previous_handlers = {}
 
-    def _handle_signal(self, number: int, _frame: FrameType | None) -> None:
+    def _handle_signal(self, number: int, frame: FrameType | None) -> None:
+        self._restore_signal_handlers()  # a second signal acts at once, as it would without this callback
+        if not self._inside_learn(frame):
+            # learn() left by an exception, without on_training_end: the signal is not ours to handle
+            signal.raise_signal(number)
+            return
         if self.interrupted is None:
             self.interrupted = number
-        self._restore_signal_handlers()  # a second signal acts at once, as it would without this callback
         self._log(
             f"{signal.Signals(number).name} received: stopping at the next step and saving a checkpoint "
             f"(send it again to stop at once, without saving)"
         )
+
+    def _inside_learn(self, frame: FrameType | None) -> bool:
+        """Whether the interrupted code runs inside this callback's model's ``learn``."""
+        while frame is not None:
+            if frame.f_code.co_name == "learn" and frame.f_locals.get("self") is self.model:
+                return True
+            frame = frame.f_back
+        return False
 
     def _log(self, message: str) -> None:
         if self.verbose >= 1:
