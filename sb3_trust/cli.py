@@ -21,6 +21,7 @@ import torch as th
 
 from sb3_trust.arguments import Parser, add_overrides_argument, non_negative_int, positive_int
 from sb3_trust.common.checkpoints import read_checkpoint_state
+from sb3_trust.common.non_finite import NonFiniteError
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import (
@@ -219,6 +220,9 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
     except RunInterrupted as interruption:
         print(f"{PROG}: {_interruption_message(interruption)}", file=sys.stderr)
         return interruption.exit_status
+    except NonFiniteError as error:  # NaN or inf from the environment or in the updates: not bad input
+        print(f"{PROG}: training stopped: {error}", file=sys.stderr)
+        return 1
     _print_train_result(result)
     return 0
 

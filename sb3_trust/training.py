@@ -58,6 +58,7 @@ from sb3_trust.common.checkpoints import (
 )
 from sb3_trust.common.model_zip import check_model_zip, read_model_zip
 from sb3_trust.common.model_zip import detect_algorithm as _detect_algorithm
+from sb3_trust.common.vec_env import LeanDummyVecEnv
 from sb3_trust.config import (
     DEFAULT_ENTRY,
     BadInput,
@@ -78,7 +79,8 @@ from sb3_trust.presets import preset_kwargs
 from sb3_trust.trpo import TRPO
 
 ALGORITHMS: Mapping[str, type[BaseAlgorithm]] = {"trpo": TRPO, "ppo": PPO, "a2c": A2C}
-VEC_ENVS: Mapping[str, type[DummyVecEnv] | type[SubprocVecEnv]] = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+# "dummy": SB3's DummyVecEnv without its per-step deep copies (same results; see sb3_trust.common.vec_env)
+VEC_ENVS: Mapping[str, type[DummyVecEnv] | type[SubprocVecEnv]] = {"dummy": LeanDummyVecEnv, "subproc": SubprocVecEnv}
 DEFAULT_N_TIMESTEPS = 1_000_000
 # the final evaluation's environment is seeded apart from the training environments (seed, seed + 1, ...)
 EVAL_SEED_OFFSET = 10_000

@@ -128,3 +128,19 @@ def test_a_discarded_step_is_counted_and_training_goes_on():
 def test_invalid_non_finite_choice_is_a_value_error():
     with pytest.raises(ValueError, match="non_finite must be one of 'raise', 'skip', got 'ignore'"):
         PPO("MlpPolicy", "Pendulum-v1", non_finite="ignore")
+
+
+def test_command_line_reports_non_finite_env_data_in_one_line(tmp_path, capsys):
+    from sb3_trust.cli import main
+
+    config = tmp_path / "nan.yml"
+    config.write_text(
+        "Pendulum-v1:\n  n_timesteps: 256\n  n_steps: 64\n  batch_size: 64\n"
+        "  env_wrapper:\n    - test_non_finite.NaNAt:\n        steps: [30]\n        field: reward\n"
+    )
+    argv = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--config", str(config), "--no-progress-bar"]
+    status = main([*argv, "--output", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip()
+    assert status == 1
+    assert err.count("\n") == 0
+    assert "training stopped: Pendulum-v1 (env 0 of 1) returned nan in its reward at time step 30" in err
