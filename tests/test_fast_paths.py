@@ -70,9 +70,12 @@ def test_ppo_closed_form_minibatch_equals_autograd(kwargs: dict[str, Any]):
     fast.backward()
 
     _assert_grads_close(_grads(params), expected)
-    assert 0.0 < reference.clip_fraction.item() < 1.0  # both branches of the clipped objective are exercised
-    for name in ("approx_kl", "clip_fraction", "policy_loss", "value_loss", "entropy_loss"):
-        assert getattr(fast, name).item() == pytest.approx(getattr(reference, name).item(), rel=1e-5, abs=1e-7)
+    clipped = (reference.ratio - 1).abs() > 0.1
+    assert 0 < int(clipped.sum()) < 64  # both branches of the clipped objective are exercised
+    for name in ("ratio", "log_ratio", "value_error"):
+        th.testing.assert_close(getattr(fast, name), getattr(reference, name), rtol=1e-5, atol=1e-6)
+    assert fast.entropy_loss.item() == pytest.approx(reference.entropy_loss.item(), rel=1e-6)
+    assert fast.approx_kl().item() == pytest.approx(reference.approx_kl().item(), rel=1e-4, abs=1e-8)
 
 
 @pytest.mark.parametrize("net_arch", [None, {"pi": [64, 64], "vf": [64, 64]}], ids=["shared-trunk", "separate"])

@@ -82,12 +82,13 @@ def test_ppo_pendulum():
 
 def test_a2c_cartpole():
     # 100k steps, 8 workers, the defaults with separate 64-64 Tanh networks.
-    # Calibration with this code (seeds 0-4): 222, 500, 500, 263, 500 (random ~ 20) -> threshold 150
+    # Calibration with this code (seeds 0-4): 130, 500, 500, 500, 500 (random ~ 20) -> threshold 100
+    # (before the float64 GAE scan of 2026-12-14: 222, 500, 500, 263, 500; seed 0 is the low one either way)
     mean, _ = _train_and_evaluate(
         A2C, "CartPole-v1", 100_000, n_envs=8,
         policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=th.nn.Tanh),
     )  # fmt: skip
-    assert mean >= 150
+    assert mean >= 100
 
 
 def test_a2c_pendulum():

@@ -210,3 +210,34 @@ def test_same_seed_is_deterministic_and_discrete_dict_spaces_run():
     PPO("MlpPolicy", IdentityEnv(3), seed=0, **SMALL).learn(128)
     PPO("MultiInputPolicy", SimpleMultiObsEnv(random_start=True), seed=0, **SMALL).learn(128)
     PPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2), use_sde=True, seed=0, **SMALL).learn(256)
+
+
+def test_logged_means_are_means_over_minibatches_of_minibatch_means():
+    # two minibatches of unequal size (3 and 1 samples), computed by hand
+    from sb3_trust.ppo.ppo import _Minibatch, _UpdateLog
+
+    class Logger:
+        def __init__(self) -> None:
+            self.values: dict[str, float] = {}
+
+        def record(self, key: str, value: float) -> None:
+            self.values[key] = value
+
+    def minibatch(ratio: list[float], advantages: list[float], value_error: list[float], entropy: float):
+        r = th.tensor(ratio)
+        return _Minibatch(r, th.log(r), th.tensor(advantages), th.tensor(value_error), th.tensor(-entropy), print)
+
+    log, logger = _UpdateLog(), Logger()
+    first = minibatch([1.0, 1.5, 0.5], [1.0, 2.0, -1.0], [1.0, 2.0, 3.0], 1.0)
+    second = minibatch([1.1], [4.0], [2.0], 3.0)
+    log.evaluated += [first, second]
+    log.stepped += [first, second]
+    log.record(logger, clip_range=0.2)
+    v = logger.values
+    # policy: first -mean(min(1*1, 1*1), min(1.5*2, 1.2*2), min(0.5*-1, 0.8*-1)) = -(1 + 2.4 - 0.8) / 3; second -4.4
+    assert v["train/policy_gradient_loss"] == pytest.approx((-(1 + 2.4 - 0.8) / 3 - 4.4) / 2, rel=1e-6)
+    assert v["train/value_loss"] == pytest.approx(((1 + 4 + 9) / 3 + 4) / 2, rel=1e-6)
+    assert v["train/clip_fraction"] == pytest.approx((2 / 3 + 0) / 2, rel=1e-6)
+    assert v["train/entropy_loss"] == pytest.approx(-2.0)
+    kl_first = np.mean([r - 1 - np.log(r) for r in (1.0, 1.5, 0.5)])
+    assert v["train/approx_kl"] == pytest.approx((kl_first + (0.1 - np.log(1.1))) / 2, rel=1e-5)

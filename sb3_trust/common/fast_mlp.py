@@ -78,10 +78,11 @@ class PlainMLP:
         for i in range(len(self.layers) - 1, -1, -1):
             layer = self.layers[i]
             h = outputs[i + 1]
+            # the kernels autograd itself runs for these activations: grad * (1 - h^2) and grad * (h > 0)
             if layer.activation == "tanh":
-                grad = grad - grad * h * h  # tanh' = 1 - tanh^2
+                grad = th.ops.aten.tanh_backward(grad, h)
             elif layer.activation == "relu":
-                grad = grad * (h > 0)
+                grad = th.ops.aten.threshold_backward(grad, h, 0.0)
             weight, bias = layer.linear.weight, layer.linear.bias
             th.mm(grad.t(), outputs[i], out=weight.grad)
             th.sum(grad, 0, out=bias.grad)

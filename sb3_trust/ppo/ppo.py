@@ -220,11 +220,7 @@ class PPO(TrustOnPolicyAlgorithm):
         fast = self.plain_actor_critic()
         inputs = None if fast is None else fast.inputs(data.observations)  # type: ignore[arg-type]
 
-        policy_losses: list[th.Tensor] = []
-        value_losses: list[th.Tensor] = []
-        entropy_losses: list[th.Tensor] = []
-        clip_fractions: list[th.Tensor] = []
-        approx_kls: list[th.Tensor] = []
+        log = _UpdateLog()
         gradient_steps = 0
         stopped = False
         for _ in range(self.n_epochs):
@@ -241,9 +237,9 @@ class PPO(TrustOnPolicyAlgorithm):
                     )
                 else:
                     step = self._autograd_minibatch(batch, batch_advantages, clip_range, clip_range_vf)
-                approx_kls.append(step.approx_kl)
+                log.evaluated.append(step)
                 # a float only when a rule needs it (a conversion per minibatch costs time)
-                approx_kl = step.approx_kl.item() if self.target_kl or self.desired_kl else float("nan")
+                approx_kl = step.approx_kl().item() if self.target_kl or self.desired_kl else float("nan")
                 if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
                     stopped = True
                     if self.verbose >= 1:
@@ -259,19 +255,12 @@ class PPO(TrustOnPolicyAlgorithm):
                 if self.desired_kl is not None:
                     self._adapt_learning_rate(approx_kl)
 
-                policy_losses.append(step.policy_loss)
-                value_losses.append(step.value_loss)
-                entropy_losses.append(step.entropy_loss)
-                clip_fractions.append(step.clip_fraction)
+                log.stepped.append(step)
             if stopped:
                 break
 
         self._n_updates += gradient_steps
-        self.logger.record("train/entropy_loss", _mean(entropy_losses))
-        self.logger.record("train/policy_gradient_loss", _mean(policy_losses))
-        self.logger.record("train/value_loss", _mean(value_losses))
-        self.logger.record("train/approx_kl", _mean(approx_kls))
-        self.logger.record("train/clip_fraction", _mean(clip_fractions))
+        log.record(self.logger, clip_range)
         self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
         self.logger.record("train/n_epochs", gradient_steps / batches_per_epoch)
         self.logger.record(
@@ -293,14 +282,18 @@ class PPO(TrustOnPolicyAlgorithm):
         values = values.flatten()
         log_ratio = log_prob - batch.old_log_prob
         ratio = th.exp(log_ratio)
-        with th.no_grad():
-            approx_kl = ((ratio - 1) - log_ratio).mean()
-        policy_loss, clip_fraction = clipped_surrogate_loss(ratio, advantages, clip_range)
+        policy_loss, _ = clipped_surrogate_loss(ratio, advantages, clip_range)
         value_loss = value_function_loss(values, batch.old_values, batch.returns, clip_range_vf)
+        with th.no_grad():  # for the logged value loss
+            if clip_range_vf is not None:
+                values = batch.old_values + th.clamp(values - batch.old_values, -clip_range_vf, clip_range_vf)
+            value_error = values - batch.returns
         # entropy bonus (SB3 estimates it by -log_prob where no closed form exists)
         entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
         loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-        return _Minibatch(approx_kl, policy_loss, value_loss, entropy_loss, clip_fraction, loss.backward)
+        return _Minibatch(
+            ratio.detach(), log_ratio.detach(), advantages, value_error, entropy_loss.detach(), loss.backward
+        )
 
     def _plain_minibatch(
         self,
@@ -318,18 +311,15 @@ class PPO(TrustOnPolicyAlgorithm):
             log_prob = GaussianLogProb(batch.actions, fwd.mean, log_std)
             log_ratio = log_prob.value - batch.old_log_prob
             ratio = th.exp(log_ratio)
-            approx_kl = ((ratio - 1) - log_ratio).mean()
             surrogate = ratio * advantages
             clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range) * advantages
-            policy_loss = -th.min(surrogate, clipped).mean()
-            clip_fraction = (th.abs(ratio - 1) > clip_range).float().mean()
             values = fwd.values
             value_change = values - batch.old_values
             if clip_range_vf is not None:
                 values = batch.old_values + th.clamp(value_change, -clip_range_vf, clip_range_vf)
             value_error = values - batch.returns
-            value_loss = value_error.square().mean()
             entropy_loss = -gaussian_entropy_value(log_std)
+            # the losses themselves are not needed for the gradient: _UpdateLog computes them once per update
 
         def backward() -> None:
             n = len(ratio)
@@ -344,7 +334,7 @@ class PPO(TrustOnPolicyAlgorithm):
                 # d entropy / d log_std = 1 per dimension
                 net.backward(fwd, grad_mean, grad_values[:, None], grad_log_std - self.ent_coef)
 
-        return _Minibatch(approx_kl, policy_loss, value_loss, entropy_loss, clip_fraction, backward)
+        return _Minibatch(ratio, log_ratio, advantages, value_error, entropy_loss, backward)
 
     def _adapt_learning_rate(self, approx_kl: float) -> None:
         assert self.desired_kl is not None  # checked by the caller
@@ -377,14 +367,62 @@ class PPO(TrustOnPolicyAlgorithm):
 
 @dataclass
 class _Minibatch:
-    """One minibatch's losses (for the logs), its approximate KL, and the call that writes its gradients."""
+    """One minibatch's per-sample quantities (for the approximate KL and the logged losses) and the call that
+    writes its gradients."""
 
-    approx_kl: th.Tensor
-    policy_loss: th.Tensor
-    value_loss: th.Tensor
+    ratio: th.Tensor
+    log_ratio: th.Tensor
+    advantages: th.Tensor
+    value_error: th.Tensor  # V - returns, V clipped around the old values with clip_range_vf
     entropy_loss: th.Tensor
-    clip_fraction: th.Tensor
     backward: Callable[[], None]
+
+    def approx_kl(self) -> th.Tensor:
+        """``mean((r - 1) - log r)``, the low-variance estimator of KL(old || new) SB3 uses."""
+        return ((self.ratio - 1) - self.log_ratio).mean()
+
+
+class _UpdateLog:
+    """The logged means of an update, computed once from every minibatch's per-sample tensors.
+
+    Each logged value is the mean over minibatches of a per-minibatch mean, as SB3 logs them; computing them
+    at the end, on the concatenated samples, takes a dozen tensor operations per update instead of per minibatch.
+    """
+
+    def __init__(self) -> None:
+        self.evaluated: list[_Minibatch] = []  # every minibatch whose KL was measured (approx_kl)
+        self.stepped: list[_Minibatch] = []  # those whose gradient step was taken (losses, clip fraction)
+
+    def record(self, logger: Any, clip_range: float) -> None:
+        kl = _per_minibatch_mean([(m.ratio - 1) - m.log_ratio for m in self.evaluated]) if self.evaluated else None
+        logger.record("train/approx_kl", float("nan") if kl is None else kl)
+        if not self.stepped:
+            for key in ("entropy_loss", "policy_gradient_loss", "value_loss", "clip_fraction"):
+                logger.record(f"train/{key}", float("nan"))
+            return
+        ratio = th.cat([m.ratio for m in self.stepped])
+        advantages = th.cat([m.advantages for m in self.stepped])
+        sizes = [len(m.ratio) for m in self.stepped]
+        clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+        logger.record("train/entropy_loss", th.stack([m.entropy_loss for m in self.stepped]).mean().item())
+        logger.record(
+            "train/policy_gradient_loss", _segment_mean(-th.min(ratio * advantages, clipped * advantages), sizes)
+        )
+        logger.record("train/value_loss", _segment_mean(th.cat([m.value_error for m in self.stepped]).square(), sizes))
+        logger.record("train/clip_fraction", _segment_mean((th.abs(ratio - 1) > clip_range).float(), sizes))
+
+
+def _per_minibatch_mean(parts: list[th.Tensor]) -> float:
+    return _segment_mean(th.cat(parts), [len(p) for p in parts])
+
+
+def _segment_mean(values: th.Tensor, sizes: list[int]) -> float:
+    """The mean over segments (consecutive runs of ``sizes``) of each segment's mean."""
+    if len(set(sizes)) == 1:
+        return values.reshape(len(sizes), -1).mean(dim=1).mean().item()
+    segments = th.repeat_interleave(th.arange(len(sizes)), th.as_tensor(sizes))
+    sums = th.zeros(len(sizes), dtype=values.dtype).index_add_(0, segments, values)
+    return (sums / th.as_tensor(sizes, dtype=values.dtype)).mean().item()
 
 
 def clipped_surrogate_loss(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> tuple[th.Tensor, th.Tensor]:
@@ -404,8 +442,3 @@ def value_function_loss(
     if clip_range_vf is not None:
         values = old_values + th.clamp(values - old_values, -clip_range_vf, clip_range_vf)
     return F.mse_loss(values, returns)
-
-
-def _mean(values: list[th.Tensor]) -> float:
-    """Mean of per-minibatch scalars kept as tensors (one conversion per update, not one per minibatch)."""
-    return th.stack(values).float().mean().item() if values else float("nan")
