@@ -7,6 +7,7 @@ import argparse
 import math
 from typing import NoReturn
 
+from sb3_trust.common.validation import DEVICE_TYPES, MAX_SEED, check_device
 from sb3_trust.config import BadInput
 
 
@@ -33,6 +34,32 @@ def positive_int(text: str) -> int:
 
 def non_negative_int(text: str) -> int:
     return _integer(text, 0, "a non-negative integer")
+
+
+def non_empty(text: str) -> str:
+    """A path or a name: not empty, nor only spaces (an empty --output would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a non-empty value, got {text!r}")
+    return text
+
+
+def seed(text: str) -> int:
+    """A seed of NumPy's global generator (which SB3 seeds): an integer in [0, 2**32 - 1]."""
+    value = _integer(text, 0, f"an integer seed in [0, {MAX_SEED}]")
+    if value > MAX_SEED:
+        raise argparse.ArgumentTypeError(f"expected an integer seed in [0, {MAX_SEED}], got {text!r}")
+    return value
+
+
+def torch_device(text: str) -> str:
+    """``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``."""
+    try:
+        check_device("device", text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected auto or a torch device of type {', '.join(DEVICE_TYPES)}, got {text!r}"
+        ) from None
+    return text
 
 
 def positive_seconds(text: str) -> float:

@@ -19,7 +19,14 @@ from dataclasses import asdict
 
 import torch as th
 
-from sb3_trust.arguments import Parser, add_overrides_argument, non_negative_int, positive_int
+from sb3_trust.arguments import (
+    Parser,
+    add_overrides_argument,
+    non_empty,
+    positive_int,
+    seed,
+    torch_device,
+)
 from sb3_trust.common.checkpoints import read_checkpoint_state
 from sb3_trust.common.non_finite import NonFiniteError
 from sb3_trust.config import BadInput
@@ -61,16 +68,16 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.add_argument("--algo", choices=list(ALGORITHMS), help="the algorithm (required)")
     train_parser.add_argument("--env", metavar="ENV_ID", help="gymnasium environment id (required)")
     train_parser.add_argument("--preset", choices=list(PRESETS), help="a hyperparameter preset of the specification")
-    train_parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML file of hyperparameters")
+    train_parser.add_argument(
+        "--config", type=non_empty, metavar="FILE", help="RL Zoo-format YAML file of hyperparameters"
+    )
     train_parser.add_argument(
         "--n-timesteps",
         type=positive_int,
         metavar="N",
         help=f"total environment steps (default: the config entry's n_timesteps, else {DEFAULT_N_TIMESTEPS})",
     )
-    train_parser.add_argument(
-        "--seed", type=non_negative_int, metavar="S", help="random seed (default: drawn and recorded)"
-    )
+    train_parser.add_argument("--seed", type=seed, metavar="S", help="random seed (default: drawn and recorded)")
     train_parser.add_argument(
         "--n-envs",
         type=positive_int,
@@ -81,7 +88,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--vec-env", choices=list(VEC_ENVS), help="step the environments in one process or many (default: dummy)"
     )
     train_parser.add_argument(
-        "--output", metavar="DIR", help="output folder (default: runs/<algo>_<env>_<seed or timestamp>)"
+        "--output",
+        type=non_empty,
+        metavar="DIR",
+        help="output folder (default: runs/<algo>_<env>_<seed or timestamp>)",
     )
     add_overrides_argument(
         train_parser,
@@ -113,7 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
             "count it was given; its settings are read from DIR"
         ),
     )
-    train_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
+    train_parser.add_argument("--device", default="auto", type=torch_device, help="torch device (cpu, cuda, auto)")
     train_parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
     train_parser.add_argument("--log-stdout", action="store_true", help="print SB3's log table after each update")
     train_parser.set_defaults(handler=_train)
@@ -123,10 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="evaluate a saved model",
         description="Evaluate a model zip of sb3-trust's, SB3's or sb3-contrib's TRPO, PPO or A2C.",
     )
-    eval_parser.add_argument("model", metavar="MODEL_ZIP", help="a zip written by model.save()")
+    eval_parser.add_argument("model", type=non_empty, metavar="MODEL_ZIP", help="a zip written by model.save()")
     eval_parser.add_argument("--env", metavar="ENV_ID", help="environment id (default: from config.yml beside it)")
     eval_parser.add_argument("--n-episodes", type=positive_int, default=10, metavar="N", help="episodes")
-    eval_parser.add_argument("--seed", type=non_negative_int, metavar="S", help="seed of the evaluation environment")
+    eval_parser.add_argument("--seed", type=seed, metavar="S", help="seed of the evaluation environment")
     mode = eval_parser.add_mutually_exclusive_group()
     mode.add_argument(
         "--deterministic", dest="deterministic", action="store_true", default=True, help="mean actions (default)"
@@ -136,7 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.add_argument(
         "--algo", choices=list(ALGORITHMS), help="the zip's algorithm, when it cannot be told from the zip"
     )
-    eval_parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
+    eval_parser.add_argument("--device", default="auto", type=torch_device, help="torch device (cpu, cuda, auto)")
     eval_parser.set_defaults(handler=_eval)
 
     tune_parser = commands.add_parser(

@@ -65,6 +65,10 @@ _NORMALIZE_KEYS = {
 _MODULES: Mapping[str, Any] = {"nn": nn, "th.nn": nn, "torch.nn": nn, "th.optim": th.optim, "torch.optim": th.optim}
 
 
+# longest message taken over from another library's exception into a one-line error
+_MAX_LINE = 200
+
+
 class BadInput(ValueError):
     """A user's input is wrong (the command line maps it to exit status 2 and one line on stderr)."""
 
@@ -134,9 +138,11 @@ def load_zoo_file(path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise BadInput(f"cannot read config file {path}: {error.strerror or error}") from error
+    except UnicodeDecodeError as error:
+        raise BadInput(f"{path} is not a YAML text file (not UTF-8 at byte {error.start})") from error
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:
@@ -357,10 +363,13 @@ def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise ValueError(f"policy_kwargs must be a mapping or a 'dict(...)' string, got {value!r}")
     kwargs = dict(value)
-    if isinstance(kwargs.get("activation_fn"), str):
-        kwargs["activation_fn"] = activation_class(kwargs["activation_fn"])
-    if isinstance(kwargs.get("optimizer_class"), str):
-        kwargs["optimizer_class"] = optimizer_class(kwargs["optimizer_class"])
+    try:
+        if isinstance(kwargs.get("activation_fn"), str):
+            kwargs["activation_fn"] = activation_class(kwargs["activation_fn"])
+        if isinstance(kwargs.get("optimizer_class"), str):
+            kwargs["optimizer_class"] = optimizer_class(kwargs["optimizer_class"])
+    except ValueError as error:
+        raise ValueError(f"policy_kwargs: {error}") from error
     return kwargs
 
 
@@ -455,8 +464,12 @@ def parse_env_wrappers(value: Any) -> tuple[WrapperSpec, ...]:
         kwargs: dict[str, Any]
         if isinstance(item, str):
             path, kwargs = item, {}
-        elif isinstance(item, Mapping) and len(item) == 1:
+        elif isinstance(item, Mapping) and len(item) == 1 and isinstance(next(iter(item)), str):
             path, kwargs = next(iter(item.items()))
+            if not isinstance(kwargs, Mapping | None) or not all(isinstance(key, str) for key in kwargs or {}):
+                raise ValueError(
+                    f"env_wrapper {path!r}: its arguments must be a mapping of names to values, got {kwargs!r}"
+                )
             kwargs = dict(kwargs or {})
         else:
             raise ValueError(
@@ -472,7 +485,7 @@ def wrapper_class(path: str) -> type[gym.Wrapper]:
     module_name, _, name = path.rpartition(".")
     try:
         found = getattr(importlib.import_module(module_name), name, None) if module_name else None
-    except ImportError as error:
+    except (ImportError, TypeError, ValueError) as error:  # TypeError: a relative name ("..x")
         raise ValueError(f"env_wrapper {path!r}: cannot import {module_name} ({error})") from error
     if not (isinstance(found, type) and issubclass(found, gym.Wrapper)):
         raise ValueError(f"env_wrapper {path!r} is not a gymnasium.Wrapper class")
@@ -480,10 +493,26 @@ def wrapper_class(path: str) -> type[gym.Wrapper]:
 
 
 def wrap_env(env: gym.Env, wrappers: tuple[WrapperSpec, ...]) -> gym.Env:
-    """Apply ``wrappers`` to ``env``, innermost first."""
+    """Apply ``wrappers`` to ``env``, innermost first.
+
+    :raises BadInput: if a wrapper rejects its arguments or the environment
+    """
     for path, kwargs in wrappers:
-        env = wrapper_class(path)(env, **kwargs)
+        try:
+            env = wrapper_class(path)(env, **kwargs)
+        # how wrappers reject arguments: a wrong keyword (TypeError), gymnasium's own errors, and (gymnasium's
+        # wrappers check the environment's spaces with assert) AssertionError
+        except (TypeError, ValueError, AssertionError, gym.error.Error) as error:
+            env.close()
+            raise BadInput(f"env_wrapper {path} with arguments {kwargs}: {first_line(error)}") from error
     return env
+
+
+def first_line(error: BaseException) -> str:
+    """An exception's message, cut to its first line (the type's name when it has none)."""
+    lines = str(error).strip().splitlines()
+    line = lines[0] if lines else type(error).__name__
+    return line if len(line) <= _MAX_LINE else line[: _MAX_LINE - 3] + "..."
 
 
 # --- writing ----------------------------------------------------------------------------------------------
@@ -554,6 +583,7 @@ __all__ = [
     "RunConfig",
     "WrapperSpec",
     "ZooEntry",
+    "first_line",
     "format_python_literal",
     "hyperparameter_names",
     "linear_schedule",

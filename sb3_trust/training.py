@@ -58,6 +58,7 @@ from sb3_trust.common.checkpoints import (
 )
 from sb3_trust.common.model_zip import check_model_zip, read_model_zip
 from sb3_trust.common.model_zip import detect_algorithm as _detect_algorithm
+from sb3_trust.common.validation import check_rollout_size
 from sb3_trust.common.vec_env import LeanDummyVecEnv
 from sb3_trust.config import (
     DEFAULT_ENTRY,
@@ -65,6 +66,7 @@ from sb3_trust.config import (
     RunConfig,
     WrapperSpec,
     ZooEntry,
+    first_line,
     hyperparameter_names,
     load_zoo_file,
     parse_entry,
@@ -99,6 +101,21 @@ def check_env_id(env_id: str) -> None:
     close = difflib.get_close_matches(env_id, list(gym.registry), n=3, cutoff=0.6)
     hint = f"; closest registered ids: {', '.join(close)}" if close else "; see gymnasium.pprint_registry()"
     raise BadInput(f"unknown environment id {env_id!r}{hint}")
+
+
+def open_env(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> gym.Env:
+    """One environment, as the run will make it (``gym.make`` then the wrappers), made in this process first,
+    so that failures are reported here and not from a subprocess environment's worker.
+
+    :raises BadInput: if ``env_id`` is not registered or cannot be made here (a missing dependency), or a
+        wrapper rejects it
+    """
+    check_env_id(env_id)
+    try:
+        env = gym.make(env_id)
+    except (gym.error.Error, ImportError) as error:  # gymnasium's DependencyNotInstalled, a missing module
+        raise BadInput(f"cannot make environment {env_id!r}: {first_line(error)}") from error
+    return wrap_env(env, wrappers)
 
 
 # --- resolving a run --------------------------------------------------------------------------------------
@@ -160,10 +177,11 @@ def resolve_run_config(
     hyperparameters.update(resolved.hyperparameters)
     hyperparameters["policy_kwargs"] = {**(hyperparameters.get("policy_kwargs") or {}), **resolved.policy_kwargs}
     wrappers = resolved.env_wrappers or ()
+    policy = default_policy(env_id, wrappers)  # makes the environment: a failure is reported before any output
     return RunConfig(
         algo=algo,
         env_id=env_id,
-        policy=resolved.policy or default_policy(env_id, wrappers),
+        policy=resolved.policy or policy,
         n_timesteps=n_timesteps or resolved.n_timesteps or DEFAULT_N_TIMESTEPS,
         n_envs=n_envs or resolved.n_envs or 1,
         hyperparameters=hyperparameters,
@@ -175,7 +193,7 @@ def resolve_run_config(
 
 def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
     """``MultiInputPolicy`` for ``Dict`` observations (goal environments), else ``MlpPolicy``."""
-    env = wrap_env(gym.make(env_id), wrappers)
+    env = open_env(env_id, wrappers)
     try:
         return "MultiInputPolicy" if isinstance(env.observation_space, spaces.Dict) else "MlpPolicy"
     finally:
@@ -218,6 +236,12 @@ def _signals_ignored() -> Iterator[None]:
 def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
     """The run's model on its environments; the constructor's ``ValueError`` / ``TypeError`` become
     :class:`BadInput` (they are how the algorithms reject hyperparameters)."""
+    n_steps = run.hyperparameters.get("n_steps")
+    if isinstance(n_steps, int):
+        try:  # a lower bound, before making n_envs environments (the constructor checks with the real spaces)
+            check_rollout_size(n_steps, run.n_envs)
+        except ValueError as error:
+            raise BadInput(f"invalid hyperparameters for {run.algo}: {error}") from error
     env = make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
     try:
         return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **run.hyperparameters)
@@ -383,7 +407,11 @@ def train(
     _check_checkpoint_settings(checkpoint_every, keep_checkpoints)
     config_text = config_yaml(run, command=command, folder=folder)
     model = build_model(run, device=device)
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        model.get_env().close()  # type: ignore[union-attr]
+        raise BadInput(f"cannot create output folder {folder}: {error.strerror or error}") from error
     (folder / "config.yml").write_text(config_text)
     (folder / "command.txt").write_text(command + "\n")
 
@@ -936,7 +964,7 @@ def evaluate_zip(
         if recorded is None:
             raise BadInput(f"no environment recorded beside {path} (config.yml); pass --env")
         env_id, wrappers = recorded
-    check_env_id(env_id)
+    open_env(env_id, wrappers).close()
     env = make_env(env_id, seed=seed, wrappers=wrappers)
     try:
         # loaded without the env: SB3's load(env=...) would reseed it with the model's training seed
@@ -944,6 +972,11 @@ def evaluate_zip(
             model = ALGORITHMS[algo].load(path, device=device)
         except ValueError as error:  # the zip fails load's checks (an incompatible version...)
             raise BadInput(str(error)) from error
+        # A zip that passes those checks but holds junk (in its data's values, say) fails in SB3's or torch's
+        # loading steps with any exception (measured: KeyError, TypeError, RuntimeError, AttributeError,
+        # AssertionError): all of them mean this file is not a model that can be loaded.
+        except Exception as error:
+            raise BadInput(f"cannot load {path} as a {algo.upper()} model: {first_line(error)}") from error
         try:
             check_for_correct_spaces(env, model.observation_space, model.action_space)
         except ValueError as error:
@@ -966,6 +999,7 @@ __all__ = [
     "evaluate",
     "evaluate_zip",
     "make_env",
+    "open_env",
     "resolve_run_config",
     "resume",
     "train",

@@ -11,7 +11,9 @@ values and log-probabilities as SB3's per-step computation.
 from __future__ import annotations
 
 import io
+import os
 import pathlib
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -44,7 +46,17 @@ from sb3_trust.common.non_finite import (
     non_finite_entries,
 )
 from sb3_trust.common.policies import TrustActorCriticPolicy
-from sb3_trust.common.validation import check_choice, check_number
+from sb3_trust.common.validation import (
+    MAX_SEED,
+    ROLLOUT_BUFFER_ARGUMENTS,
+    check_bool,
+    check_choice,
+    check_class,
+    check_keywords,
+    check_number,
+    check_policy,
+    check_rollout_size,
+)
 from sb3_trust.common.vec_env import LeanDummyVecEnv, vec_env_stepper
 
 # rows per batched forward pass at the end of a rollout (bounds memory for large n_steps * n_envs)
@@ -157,8 +169,13 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             env = LeanDummyVecEnv([lambda: single])
         return OnPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
 
-    def _validate_common(self, batch_size: int | None, normalize_advantage: bool, non_finite: str = "raise") -> None:
-        """Checks shared by all three algorithms; run in ``__init__`` before any environment step."""
+    def _validate_common(
+        self, batch_size: Any, normalize_advantage: Any, non_finite: Any = "raise", *, minibatches: bool = True
+    ) -> None:
+        """Checks shared by all three algorithms; run in ``__init__`` before any environment step.
+
+        :param minibatches: whether the algorithm takes ``batch_size`` (A2C does not)
+        """
         check_choice("non_finite", non_finite, NON_FINITE_CHOICES)
         self.non_finite = non_finite
         self._non_finite_steps = NonFiniteSteps(type(self).__name__)
@@ -166,8 +183,28 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         check_number("n_steps", self.n_steps, low=1, integer=True)
         check_number("gamma", self.gamma, low=0.0, high=1.0)
         check_number("gae_lambda", self.gae_lambda, low=0.0, high=1.0)
-        check_number("learning_rate", self.learning_rate, low=0.0, low_open=True)
-        if batch_size is not None:
+        check_number("learning_rate", self.learning_rate, low=0.0, low_open=True, schedule=True)
+        check_bool("normalize_advantage", normalize_advantage)
+        check_number("sde_sample_freq", self.sde_sample_freq, low=-1, integer=True)
+        check_number("stats_window_size", self._stats_window_size, low=1, high=sys.maxsize, integer=True)
+        # python_number: SB3 passes the seed to random.seed, which takes no NumPy integers
+        check_number("seed", self.seed, low=0, high=MAX_SEED, integer=True, allow_none=True, python_number=True)
+        if not (self.tensorboard_log is None or isinstance(self.tensorboard_log, str | os.PathLike)):
+            raise ValueError(f"tensorboard_log must be a folder path or None, got {self.tensorboard_log!r}")
+        check_class("rollout_buffer_class", self.rollout_buffer_class, RolloutBuffer, allow_none=True)
+        check_keywords(
+            "rollout_buffer_kwargs",
+            self.rollout_buffer_kwargs,
+            self.rollout_buffer_class or RolloutBuffer,
+            reserved={key: "the algorithm" for key in ROLLOUT_BUFFER_ARGUMENTS},
+        )
+        check_policy(
+            self.policy_class,
+            self.policy_kwargs,
+            use_sde=self.use_sde,
+            observation_space=getattr(self, "observation_space", None),
+        )
+        if minibatches:
             check_number("batch_size", batch_size, low=1, integer=True)
             if self.env is not None and batch_size > self.n_steps * self.env.num_envs:
                 raise ValueError(
@@ -176,6 +213,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 )
         if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
             raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+        if self.env is not None:
+            check_rollout_size(self.n_steps, self.env.num_envs, self.observation_space, self.action_space)
 
     def plain_actor_critic(self) -> PlainActorCritic | None:
         """The closed-form training passes for the current policy, when its structure allows them (cached)."""

@@ -16,7 +16,7 @@ from torch.nn import functional as F
 
 from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
-from sb3_trust.common.validation import check_number
+from sb3_trust.common.validation import check_base_arguments, check_number
 from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
 
 SelfPPO = TypeVar("SelfPPO", bound="PPO")
@@ -118,14 +118,25 @@ class PPO(TrustOnPolicyAlgorithm):
         _init_setup_model: bool = True,
     ):
         check_number("n_epochs", n_epochs, low=1, integer=True)
-        check_number("clip_range", clip_range, low=0.0, low_open=True)
-        check_number("clip_range_vf", clip_range_vf, low=0.0, low_open=True, allow_none=True)
+        check_number("clip_range", clip_range, low=0.0, low_open=True, schedule=True)
+        check_number("clip_range_vf", clip_range_vf, low=0.0, low_open=True, allow_none=True, schedule=True)
         check_number("ent_coef", ent_coef)
         check_number("vf_coef", vf_coef, low=0.0)
         check_number("max_grad_norm", max_grad_norm, low=0.0, low_open=True, allow_none=True)
         check_number("target_kl", target_kl, low=0.0, low_open=True, allow_none=True)
         check_number("desired_kl", desired_kl, low=0.0, low_open=True, allow_none=True)
-        check_number("critic_learning_rate", critic_learning_rate, low=0.0, low_open=True, allow_none=True)
+        check_number(
+            "critic_learning_rate", critic_learning_rate, low=0.0, low_open=True, allow_none=True, schedule=True
+        )
+        check_base_arguments(
+            policy,
+            self.policy_aliases,
+            env,
+            use_sde=use_sde,
+            verbose=verbose,
+            device=device,
+            rollout_buffer_kwargs=rollout_buffer_kwargs,
+        )
         super().__init__(
             policy,
             env,

@@ -14,7 +14,16 @@ from collections.abc import Sequence
 
 from rich.console import Console
 
-from sb3_trust.arguments import Parser, add_overrides_argument, non_negative_int, positive_int, positive_seconds
+from sb3_trust.arguments import (
+    Parser,
+    add_overrides_argument,
+    non_empty,
+    non_negative_int,
+    positive_int,
+    positive_seconds,
+    seed,
+    torch_device,
+)
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS
@@ -55,7 +64,9 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         choices=list(SEARCH_MODES),
         help="full: the specification's ranges; narrow: half as wide, centred on the preset (default: full)",
     )
-    parser.add_argument("--config", metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)")
+    parser.add_argument(
+        "--config", type=non_empty, metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)"
+    )
     add_overrides_argument(
         parser,
         help="fixed hyperparameter on top of preset and config, e.g. n_steps=512 'policy_kwargs=dict(net_arch=[64])'",
@@ -63,11 +74,14 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n-envs", type=positive_int, metavar="K", help="environments stepped together")
     parser.add_argument(
         "--storage",
+        type=non_empty,
         metavar="URL",
         help=f"Optuna RDB URL (postgresql://...) or journal file path (default: DIR/{JOURNAL_FILE})",
     )
-    parser.add_argument("--study-name", metavar="NAME", help="default: <algo>-<env>-<preset>-<search>")
-    parser.add_argument("--output", metavar="DIR", help="output folder (default: runs/tune_<study name>)")
+    parser.add_argument("--study-name", type=non_empty, metavar="NAME", help="default: <algo>-<env>-<preset>-<search>")
+    parser.add_argument(
+        "--output", type=non_empty, metavar="DIR", help="output folder (default: runs/tune_<study name>)"
+    )
     parser.add_argument("--n-jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
     parser.add_argument("--n-seeds", type=positive_int, default=1, metavar="K", help="seeds per trial (default 1)")
     parser.add_argument(
@@ -106,7 +120,7 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ENV_ID=RETURN",
         help="with several --env: the return scored 1 (default: the env's reward_threshold); random scores 0",
     )
-    parser.add_argument("--seed", type=non_negative_int, default=0, metavar="S", help="base of trial and sampler seeds")
+    parser.add_argument("--seed", type=seed, default=0, metavar="S", help="base of trial and sampler seeds")
     parser.add_argument(
         "--heartbeat-interval",
         type=positive_int,
@@ -114,7 +128,7 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help="a running trial's heartbeat; one silent for 3 intervals (its worker died) is retried (default 60)",
     )
-    parser.add_argument("--device", default="auto", help="torch device (cpu, cuda, auto)")
+    parser.add_argument("--device", default="auto", type=torch_device, help="torch device (cpu, cuda, auto)")
     parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
 
@@ -191,6 +205,8 @@ def run_tune(args: argparse.Namespace) -> int:
     :return: 0 if ``best.yml`` was written and every worker exited cleanly, else 1
     :raises BadInput: for bad input, before anything is written
     """
+    if args.reference_return and len(args.env) == 1:
+        raise BadInput("--reference-return needs several --env ids (it normalizes their returns for one score)")
     console = Console()
     if not console.is_terminal:  # a log file: the whole table rather than rich's default 80 columns
         console = Console(width=200)

@@ -69,6 +69,8 @@ class Dimension:
     def contains(self, value: Any) -> bool:
         if self.kind == "categorical":
             return value in self.choices
+        if isinstance(value, bool) or not isinstance(value, int | float):  # '--enqueue gamma=x' is not in range
+            return False
         return self.low <= value <= self.high
 
     def around(self, value: Any, *, mode: SearchMode) -> Dimension:
