@@ -827,6 +827,9 @@ TRAIN_OPTIONS: dict[str, st.SearchStrategy] = {
     "--device": st.sampled_from(["gpu", "cuda:x", "meta", "xla", "", "cpu:-1", "auto "]),
     "--output": st.sampled_from(["", " "]),
     "--config": st.sampled_from(["", "{workdir}/absent.yml", "{workdir}/folder.zip", "{workdir}/empty.zip"]),
+    "--checkpoint-every": _invalid_int_text(1),
+    "--keep-checkpoints": _invalid_int_text(1),
+    "--resume": st.sampled_from(["{workdir}/absent", "{workdir}/empty.zip", "{workdir}/model", " "]),  # no run
 }
 
 
