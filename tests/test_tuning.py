@@ -289,6 +289,22 @@ def test_max_trials_caps_the_whole_study(tmp_path):
     assert states == [TrialState.COMPLETE, TrialState.FAIL, TrialState.PRUNED]
 
 
+def test_max_trials_waits_for_a_dead_workers_trial_and_runs_its_retry(tmp_path):
+    assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
+    study = load(tmp_path, "ppo-TuneProbe-v0-default-full")
+    dead = study.ask()  # trial 1 of a worker that was killed: its last heartbeat an hour ago
+    study._storage.set_trial_system_attr(dead._trial_id, HEARTBEAT_KEY, [dead._trial_id, 0.0])
+    # 1 complete and 1 running trial reach --max-trials 2, but the running one is dead: the worker waits, fails it
+    # through its heartbeat, runs its retry (trial 2, with trial 1's seeds: the probe env raises) and then trial 3
+    assert main([*PROBE, "--n-trials", "3", "--max-trials", "2", "--output", str(tmp_path)]) == 0
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-full").get_trials()
+    assert [trial.state for trial in trials] == [
+        TrialState.COMPLETE, TrialState.FAIL, TrialState.FAIL, TrialState.COMPLETE,
+    ]  # fmt: skip
+    assert trials[2].system_attrs["failed_trial"] == 1
+    assert trials[2].user_attrs["fail_reason"] == "RuntimeError: probe env blew up"
+
+
 def test_a_killed_workers_trial_is_retried(tmp_path):
     assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
     study = load(tmp_path, "ppo-TuneProbe-v0-default-full")

@@ -200,9 +200,9 @@ def run_tune(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     print(f"files in {result.output}/: {', '.join(result.files)}")
-    crashed = [code for code in result.worker_exit_codes if code != 0]
-    if crashed:
-        print(f"{PROG}: error: {len(crashed)} worker process(es) exited with status {crashed}", file=sys.stderr)
+    if result.worker_crashes:
+        crashes = result.worker_crashes
+        print(f"{PROG}: error: {len(crashes)} worker process(es) exited with status {crashes}", file=sys.stderr)
         return 1
     if result.n_complete == 0:
         print(f"{PROG}: error: no trial completed; see fail_reason in {result.output}/trials.csv", file=sys.stderr)

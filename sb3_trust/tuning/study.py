@@ -9,34 +9,47 @@ the distributed engine: every worker, here or on another host, is just ``sb3-tru
 Workers record a heartbeat while a trial runs; a trial whose heartbeat stops (its worker was killed) is failed
 by the next worker to start a trial and queued again with the same parameters (Optuna's
 ``RetryHeartbeatStaleTrialCallback``, formerly ``RetryFailedTrialCallback``). RDB storages do this natively;
-the journal storage learns it here (:class:`HeartbeatJournalStorage`).
+the journal storage learns it here (:class:`HeartbeatJournalStorage`). A command's worker processes have a
+supervisor (the command itself) that also waits for the trial of a worker that died to go stale, so that it is
+retried within the command even when no other trial starts, and starts a worker in the dead one's place; the
+workers end with the command, even when it is killed with ``kill -9`` (then the same command again resumes the
+study and retries their trials).
 
-Budgets: ``n_trials`` trials for this command, shared by its worker processes through a counter (so J workers
-run exactly ``n_trials`` between them, however long each trial takes); ``max_trials`` finished (complete or
-pruned) trials in the whole study, across every worker on every host (Optuna's ``MaxTrialsCallback``, plus a
-check before each trial starts that counts running trials too, so that workers do not overshoot); ``timeout``:
-no trial starts after it (a running trial is finished).
+Budgets: ``n_trials`` trials for this command, handed to its worker processes one ticket per trial (so J
+workers run exactly ``n_trials`` between them, however long each trial takes; the ticket of a trial whose worker
+died goes to its retry); ``max_trials`` finished (complete or pruned) trials in the whole study, across every
+worker on every host (Optuna's ``MaxTrialsCallback``, plus a check before each trial starts that counts running
+trials too, so that workers do not overshoot, and waits while they fill the budget, so that a failing one does
+not leave the study short); ``timeout``: no trial starts after it (a running trial is finished).
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import multiprocessing.connection
+import os
+import random
+import signal
+import threading
 import time
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Any, Protocol
 
 import numpy as np
 import optuna
 import torch as th
-from optuna.exceptions import ExperimentalWarning, UpdateFinishedTrialError
+from optuna.exceptions import ExperimentalWarning, StorageInternalError, UpdateFinishedTrialError
 from optuna.storages import BaseStorage, JournalStorage, RDBStorage
 from optuna.storages._heartbeat import BaseHeartbeat  # the journal storage has no heartbeat of its own
 from optuna.storages.journal import JournalFileBackend
 from optuna.study import MaxTrialsCallback
 from optuna.trial import FrozenTrial, TrialState
+from sqlalchemy.exc import IntegrityError, ProgrammingError
 
 from sb3_trust.config import BadInput
 from sb3_trust.tuning.objective import Objective, TrialFailed
@@ -52,7 +65,13 @@ HEARTBEAT_KEY = "heartbeat"
 GRACE_INTERVALS = 3
 # a killed worker's trial is retried at most this many times (then it stays failed)
 MAX_RETRY = 2
+# attempts at opening an RDB storage whose tables other workers are creating at the same moment
+RDB_ATTEMPTS = 5
+# how often a worker waiting for the running trials (max_trials) looks at the study again
+WAIT_SECONDS = 1.0
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
+# a worker process's messages to its supervisor: a ticket request, and (_STARTED, trial id)
+_TICKET, _STARTED = "ticket", "started"
 PRUNERS = ("median", "halving", "none")
 SAMPLERS = ("tpe", "random")
 
@@ -118,16 +137,44 @@ def open_storage(url: str, *, heartbeat_interval: int) -> BaseStorage:
                 grace_period=grace_period,
                 stale_trial_callback=callback,
             )
-        try:
-            return RDBStorage(
-                url,
-                heartbeat_interval=heartbeat_interval,
-                grace_period=grace_period,
-                **_stale_callback_argument(callback),
-            )
-        except Exception as error:  # SQLAlchemy's errors and a missing driver: say which, in one line
-            message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-            raise BadInput(f"cannot open storage {_redacted(url)}: {message}") from error
+        for attempt in range(1, RDB_ATTEMPTS + 1):
+            try:
+                return RDBStorage(
+                    _with_installed_driver(url),
+                    heartbeat_interval=heartbeat_interval,
+                    grace_period=grace_period,
+                    **_stale_callback_argument(callback),
+                )
+            except (IntegrityError, ProgrammingError, StorageInternalError) as error:
+                # workers that open a new database at once all create Optuna's tables and first rows: one wins,
+                # the others collide (duplicate key in pg_type, table exists); opened again, all is in place
+                if attempt == RDB_ATTEMPTS:
+                    raise BadInput(f"cannot open storage {_redacted(url)}: {_first_line(error)}") from error
+                time.sleep(random.uniform(0.1, 0.5) * attempt)
+            except Exception as error:  # SQLAlchemy's errors and a missing driver: say which, in one line
+                raise BadInput(f"cannot open storage {_redacted(url)}: {_first_line(error)}") from error
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _first_line(error: Exception) -> str:
+    return str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+
+
+def _with_installed_driver(url: str) -> str:
+    """``postgresql://`` through whichever PostgreSQL driver is installed: SQLAlchemy 2.1 made psycopg (3) the
+    default, while 2.0 and our ``postgres`` extra use psycopg2."""
+    import importlib.util
+
+    import sqlalchemy
+
+    scheme, _, rest = url.partition("://")
+    if scheme != "postgresql":
+        return url
+    default = sqlalchemy.engine.make_url(url).get_dialect().driver
+    if importlib.util.find_spec(default) is not None:
+        return url
+    installed = [driver for driver in ("psycopg2", "psycopg") if importlib.util.find_spec(driver) is not None]
+    return f"postgresql+{installed[0]}://{rest}" if installed else url
 
 
 def _stale_callback_argument(callback: Any) -> dict[str, Any]:
@@ -197,9 +244,15 @@ class StudySpec:
 
 
 class Tickets(Protocol):
-    """This command's remaining trials, shared by its workers."""
+    """This command's remaining trials, shared by its workers: one ticket per trial."""
 
-    def take(self) -> bool: ...
+    def take(self) -> bool:
+        """Take the ticket of the next trial; ``False`` once the command's trials are handed out."""
+        ...
+
+    def started(self, trial_id: int) -> None:
+        """Say which trial the last ticket went to (its storage id)."""
+        ...
 
 
 class LocalTickets:
@@ -214,19 +267,27 @@ class LocalTickets:
         self.count -= 1
         return True
 
+    def started(self, trial_id: int) -> None:
+        pass
 
-class SharedTickets:
-    """The trial budget shared by worker processes (a locked counter in shared memory)."""
 
-    def __init__(self, count: int, context: Any) -> None:
-        self.value = context.Value("i", count)
+class _PipeTickets:
+    """A worker process's side of :class:`_Supervisor`: it asks for each trial's ticket and says which trial
+    it runs, over its own pipe (no lock shared between processes, which a killed worker could leave held)."""
+
+    def __init__(self, connection: Connection) -> None:
+        self.connection = connection
 
     def take(self) -> bool:
-        with self.value.get_lock():
-            if self.value.value <= 0:
-                return False
-            self.value.value -= 1
-            return True
+        try:
+            self.connection.send(_TICKET)
+            return bool(self.connection.recv())
+        except (EOFError, OSError):  # the supervisor is gone: stop
+            return False
+
+    def started(self, trial_id: int) -> None:
+        with contextlib.suppress(OSError):
+            self.connection.send((_STARTED, trial_id))
 
 
 def create_or_load(
@@ -272,62 +333,254 @@ def run_worker(
     th.set_num_threads(1)  # the networks are small: one thread per worker is faster than several fighting
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = spec.load(worker=worker)
+    storage = study._storage
     callbacks: list[Callable[[optuna.Study, FrozenTrial], None]] = []
     if spec.max_trials is not None:
         callbacks.append(MaxTrialsCallback(spec.max_trials, states=FINISHED))
     if on_trial_end is not None:
         callbacks.append(on_trial_end)
-    while not _study_is_full(study, spec.max_trials) and not _past(spec.deadline) and tickets.take():
-        study.optimize(spec.objective, n_trials=1, catch=(TrialFailed,), callbacks=callbacks)
+
+    def objective(trial: optuna.Trial) -> float:
+        # one heartbeat before the supervisor hears of the trial, so that a trial it waits for can go stale
+        # (Optuna's heartbeat thread records its first beat concurrently with this)
+        if isinstance(storage, BaseHeartbeat) and storage.get_heartbeat_interval() is not None:
+            storage.record_heartbeat(trial._trial_id)
+        tickets.started(trial._trial_id)
+        return spec.objective(trial)
+
+    while not _past(spec.deadline):
+        room = _room(study, spec.max_trials)
+        if room == "full":
+            break
+        if room == "wait":  # the running trials fill max_trials, but one may yet fail (or its worker die)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ExperimentalWarning)
+                optuna.storages.fail_stale_trials(study)
+            time.sleep(WAIT_SECONDS)
+            continue
+        if not tickets.take():
+            break
+        study.optimize(objective, n_trials=1, catch=(TrialFailed,), callbacks=callbacks)
 
 
-def _study_is_full(study: optuna.Study, max_trials: int | None) -> bool:
-    """Whether finished and running trials together reach ``max_trials`` (a running trial will finish)."""
+def _room(study: optuna.Study, max_trials: int | None) -> str:
+    """``full`` once ``max_trials`` trials are finished; ``wait`` while finished and running trials together
+    reach it (a worker that stopped then could leave the study short, should a running trial fail); else
+    ``open``."""
     if max_trials is None:
-        return False
-    return len(study.get_trials(deepcopy=False, states=(*FINISHED, TrialState.RUNNING))) >= max_trials
+        return "open"
+    trials = study.get_trials(deepcopy=False, states=(*FINISHED, TrialState.RUNNING))
+    n_finished = sum(trial.state != TrialState.RUNNING for trial in trials)
+    return "full" if n_finished >= max_trials else "wait" if len(trials) >= max_trials else "open"
 
 
 def _past(deadline: float | None) -> bool:
     return deadline is not None and time.time() >= deadline
 
 
-def _worker_process(spec: StudySpec, tickets: SharedTickets, worker: int) -> None:
+def _worker_process(spec: StudySpec, connection: Connection, worker: int) -> None:
     """Entry point of a worker process."""
     warnings.simplefilter("ignore", ExperimentalWarning)
-    run_worker(spec, tickets, worker=worker)
+    _exit_with_parent()
+    run_worker(spec, _PipeTickets(connection), worker=worker)
+
+
+def _exit_with_parent() -> None:
+    """End this process as soon as its parent dies, even by ``kill -9``: the command's workers do not outlive
+    it (their running trials go stale and are retried when the study is resumed)."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, name="sb3-trust-parent-watch", daemon=True).start()
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorkersOutcome:
+    """What :func:`run_workers`'s processes did."""
+
+    exit_codes: list[int]
+    """Every worker process's, replacements included (negative: killed by that signal)."""
+    crashes: list[int]
+    """Exit codes of workers that died outside a trial (a bug, or a storage that went away)."""
+    notes: list[str]
+    """One line per worker that died in a trial: which trial, and what became of it."""
 
 
 def run_workers(
     spec: StudySpec, *, n_trials: int, n_jobs: int, on_progress: Callable[[], None] | None = None
-) -> list[int]:
+) -> WorkersOutcome:
     """Run the command's ``n_trials`` trials in ``n_jobs`` worker processes (spawned: no forked torch state).
 
+    A worker that dies in a trial (``kill -9``, the OOM killer) is replaced; its trial is failed through its
+    heartbeat and queued again with the same parameters (Optuna's retry callback, at most ``MAX_RETRY``
+    times), and its ticket handed out again, so that the command still runs ``n_trials`` trials.
+
     :param on_progress: called about once a second while the workers run (to refresh a progress bar)
-    :return: the workers' exit codes
     """
-    context = multiprocessing.get_context("spawn")
-    tickets = SharedTickets(n_trials, context)
-    processes = [
-        context.Process(target=_worker_process, args=(spec, tickets, worker), name=f"sb3-trust-tune-{worker}")
-        for worker in range(n_jobs)
-    ]
-    for process in processes:
-        process.start()
+    supervisor = _Supervisor(spec, n_trials=n_trials, n_jobs=n_jobs)
     try:
-        while any(process.is_alive() for process in processes):
-            for process in processes:
-                process.join(timeout=1.0 / n_jobs)
-            if on_progress is not None:
-                on_progress()
+        supervisor.run(on_progress)
     except BaseException:
-        for process in processes:  # the workers are ours: take them down with us
-            if process.is_alive():
-                process.terminate()
-        for process in processes:
-            process.join()
+        supervisor.terminate()  # the workers are ours: take them down with us
         raise
-    return [int(process.exitcode or 0) for process in processes]
+    return WorkersOutcome(exit_codes=supervisor.exit_codes, crashes=supervisor.crashes, notes=supervisor.notes)
+
+
+@dataclass(eq=False)
+class _WorkerProcess:
+    index: int
+    process: BaseProcess
+    connection: Connection
+    holds_ticket: bool = False
+    """Whether it was given a ticket and that trial is not over."""
+    trial_id: int | None = None
+    """The storage id of the trial its ticket went to."""
+    denied: bool = False
+    """Whether its last ticket request was refused (the command's trials were all handed out)."""
+
+
+class _Supervisor:
+    """Hands the command's trial tickets to its worker processes one at a time, over a pipe per worker, and
+    knows which trial each ticket went to. When a worker dies in a trial, the supervisor waits for the trial's
+    heartbeat to go stale, fails it (Optuna's ``fail_stale_trials``, which queues the retry), and hands its
+    ticket out again: to a worker that asks for one, or to a new worker in the dead one's place. A worker that
+    asks while a dead worker's trial is pending waits for the answer rather than being sent away."""
+
+    def __init__(self, spec: StudySpec, *, n_trials: int, n_jobs: int) -> None:
+        self.spec = spec
+        self.n_jobs = n_jobs
+        self.remaining = n_trials
+        self.context = multiprocessing.get_context("spawn")
+        self.workers: list[_WorkerProcess] = []
+        self.waiting: list[_WorkerProcess] = []
+        """Workers waiting for the answer to their ticket request."""
+        self.orphans: list[_WorkerProcess] = []
+        """Dead workers whose trial still runs in the storage: waiting for its heartbeat to go stale."""
+        self.n_started = 0
+        self.closed = False
+        """No new workers: a worker stopped for the study's ``max_trials`` or the deadline, or one crashed."""
+        self.exit_codes: list[int] = []
+        self.crashes: list[int] = []
+        self.notes: list[str] = []
+        self._study: optuna.Study | None = None
+
+    def run(self, on_progress: Callable[[], None] | None) -> None:
+        self._top_up()
+        last_progress = last_check = time.monotonic()
+        while self.workers or self.orphans:
+            handles = [handle for worker in self.workers for handle in (worker.connection, worker.process.sentinel)]
+            ready = multiprocessing.connection.wait(handles, timeout=1.0)
+            for worker in list(self.workers):
+                if worker.connection in ready:
+                    with contextlib.suppress(EOFError, OSError):  # if it died, its sentinel says so
+                        self._take_message(worker, worker.connection.recv())
+                if worker.process.sentinel in ready:
+                    self._reap(worker)
+            now = time.monotonic()
+            if self.orphans and now - last_check >= 1.0:
+                self._resolve_orphans()
+                last_check = now
+            self._hand_out()
+            self._top_up()
+            if on_progress is not None and now - last_progress >= 1.0:
+                on_progress()
+                last_progress = now
+
+    def terminate(self) -> None:
+        for worker in self.workers:
+            if worker.process.is_alive():
+                worker.process.terminate()
+        for worker in self.workers:
+            worker.process.join()
+
+    def _take_message(self, worker: _WorkerProcess, message: Any) -> None:
+        if message == _TICKET:
+            worker.holds_ticket, worker.trial_id = False, None  # its previous trial, if any, is over
+            if worker.process.is_alive():
+                self.waiting.append(worker)
+        else:
+            _, worker.trial_id = message
+
+    def _hand_out(self) -> None:
+        """Answer the ticket requests: yes while tickets remain; no once none can come back."""
+        while self.waiting and (self.remaining > 0 or not self.orphans):
+            worker = self.waiting.pop(0)
+            worker.holds_ticket = self.remaining > 0
+            worker.denied = not worker.holds_ticket
+            self.remaining -= worker.holds_ticket
+            with contextlib.suppress(OSError):  # it died meanwhile: its sentinel says so
+                worker.connection.send(worker.holds_ticket)
+
+    def _top_up(self) -> None:
+        """Start workers for the tickets that no worker without a trial (starting, or asking) will take."""
+        while (
+            not self.closed
+            and len(self.workers) < self.n_jobs
+            and sum(not worker.holds_ticket for worker in self.workers) < self.remaining
+        ):
+            parent_end, child_end = self.context.Pipe()
+            index = self.n_started  # a new index for a replacement: its sampler draws new points
+            process = self.context.Process(
+                target=_worker_process, args=(self.spec, child_end, index), name=f"sb3-trust-tune-{index}"
+            )
+            process.start()
+            child_end.close()
+            self.workers.append(_WorkerProcess(index=index, process=process, connection=parent_end))
+            self.n_started += 1
+
+    def _reap(self, worker: _WorkerProcess) -> None:
+        worker.process.join()
+        self.workers.remove(worker)
+        with contextlib.suppress(EOFError, OSError):
+            while worker.connection.poll():  # what it said before it died
+                self._take_message(worker, worker.connection.recv())
+        worker.connection.close()
+        if worker in self.waiting:
+            self.waiting.remove(worker)
+        code = int(worker.process.exitcode or 0)
+        self.exit_codes.append(code)
+        if code == 0:
+            self.closed |= not worker.denied  # it stopped for max_trials or the deadline: so would a new one
+        elif worker.holds_ticket and worker.trial_id is not None:
+            self.orphans.append(worker)
+        else:
+            self.crashes.append(code)
+            self.closed = True  # not in a trial: nothing says that a new worker would fare better
+            self.remaining += worker.holds_ticket
+
+    def _resolve_orphans(self) -> None:
+        if self._study is None:
+            self._study = self.spec.load()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            optuna.storages.fail_stale_trials(self._study)  # what any worker does before its next trial
+        for worker in list(self.orphans):
+            assert worker.trial_id is not None
+            trial = self._study._storage.get_trial(worker.trial_id)
+            if trial.state == TrialState.RUNNING:
+                continue
+            self.orphans.remove(worker)
+            how = _death(int(worker.process.exitcode or 0))
+            died = f"worker process {worker.process.pid} {how} in trial {trial.number}"
+            if trial.state != TrialState.FAIL or "fail_reason" in trial.user_attrs:
+                self.notes.append(f"{died} after it had ended ({trial.state.name.lower()})")
+            elif len(trial.system_attrs.get("retry_history", [])) < MAX_RETRY:
+                self.remaining += 1  # the retry takes the ticket
+                self.notes.append(f"{died}: failed through its heartbeat and queued again with the same parameters")
+            else:
+                self.notes.append(f"{died}: failed through its heartbeat, retried {MAX_RETRY} times already")
+
+
+def _death(exit_code: int) -> str:
+    if exit_code < 0:
+        with contextlib.suppress(ValueError):
+            return f"was killed by {signal.Signals(-exit_code).name}"
+    return f"exited with status {exit_code}"
 
 
 __all__ = [
@@ -336,6 +589,7 @@ __all__ = [
     "SAMPLERS",
     "HeartbeatJournalStorage",
     "StudySpec",
+    "WorkersOutcome",
     "create_or_load",
     "make_pruner",
     "make_sampler",

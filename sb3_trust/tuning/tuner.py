@@ -34,6 +34,7 @@ from sb3_trust.tuning.study import (
     SAMPLERS,
     LocalTickets,
     StudySpec,
+    WorkersOutcome,
     create_or_load,
     open_storage,
     run_worker,
@@ -108,7 +109,8 @@ class TuneResult:
     notes: list[str] = field(default_factory=list)
     created: bool = False
     """Whether this command created the study (else it resumed it)."""
-    worker_exit_codes: list[int] = field(default_factory=list)
+    worker_crashes: list[int] = field(default_factory=list)
+    """Exit codes of worker processes that died outside a trial (a worker killed in a trial is replaced)."""
 
     @property
     def n_complete(self) -> int:
@@ -189,7 +191,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         for changes in plan.enqueued:
             study.enqueue_trial(plan.space.parameters({**base, **changes}), user_attrs={"source": "--enqueue"})
 
-    exit_codes: list[int] = []
+    outcome = WorkersOutcome(exit_codes=[], crashes=[], notes=[])
     with _progress(console, settings) as progress:
         task = progress.add_task("trials", total=settings.n_trials, best="")
         before = _n_finished(study)
@@ -201,18 +203,21 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         if settings.n_jobs == 1:
             run_worker(spec, LocalTickets(settings.n_trials), on_trial_end=refresh)
         else:
-            exit_codes = run_workers(spec, n_trials=settings.n_trials, n_jobs=settings.n_jobs, on_progress=refresh)
+            outcome = run_workers(spec, n_trials=settings.n_trials, n_jobs=settings.n_jobs, on_progress=refresh)
         refresh()
 
     study = spec.load()  # fresh from the storage: the workers' trials
-    return _report(study, plan, console=console, created=created, exit_codes=exit_codes)
+    return _report(study, plan, console=console, created=created, workers=outcome)
 
 
-def _report(study: optuna.Study, plan: _Plan, *, console: Console, created: bool, exit_codes: list[int]) -> TuneResult:
+def _report(
+    study: optuna.Study, plan: _Plan, *, console: Console, created: bool, workers: WorkersOutcome
+) -> TuneResult:
     output = plan.output
     write_trials_csv(study, output / TRIALS_FILE)
     files = [TRIALS_FILE]
     plots, notes = write_plots(study, output)
+    notes = [*workers.notes, *notes]
     files += plots
     if study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
         text = best_config(study, plan.space, plan.base_runs, command=plan.settings.command, output=output)
@@ -222,7 +227,7 @@ def _report(study: optuna.Study, plan: _Plan, *, console: Console, created: bool
         notes.append(f"{BEST_FILE}: no trial completed (see fail_reason in {TRIALS_FILE})")
     print_summary(console, study, plan.space)
     return TuneResult(
-        study=study, output=output, files=files, notes=notes, created=created, worker_exit_codes=exit_codes
+        study=study, output=output, files=files, notes=notes, created=created, worker_crashes=workers.crashes
     )
 
 
