@@ -80,8 +80,9 @@ class HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
     """A journal storage whose running trials record a heartbeat (a system attribute holding the trial's id
     and the time), so that Optuna fails and retries the trials of killed workers as it does with RDB storages.
 
-    A trial counts as stale only if it has a heartbeat of its own that is older than ``grace_period``; the id
-    tells a trial's own heartbeat from the one a retried trial copies from the trial it retries.
+    A trial counts as stale once its own heartbeat is older than ``grace_period``; the id tells a trial's own
+    heartbeat from the one a retried trial copies from the trial it retries. A trial without a heartbeat of its
+    own counts from its start (its worker died before the first beat, which comes as the trial starts).
     """
 
     def __init__(
@@ -106,7 +107,13 @@ class HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
         stale = []
         for trial in self.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
             beat = trial.system_attrs.get(HEARTBEAT_KEY)
-            if isinstance(beat, list) and beat[0] == trial._trial_id and now - beat[1] > self._grace_period:
+            if isinstance(beat, list) and beat[0] == trial._trial_id:
+                last = float(beat[1])
+            elif trial.datetime_start is not None:
+                last = trial.datetime_start.timestamp()
+            else:
+                continue
+            if now - last > self._grace_period:
                 stale.append(trial._trial_id)
         return stale
 
