@@ -2,11 +2,12 @@
 in a trial, the command itself killed, four workers of one command and four commands (hosts) on one storage,
 bad storage URLs.
 
-Each case runs ``sb3-trust tune`` in subprocesses, as a user does, with tiny CartPole trials (512 steps, a second
-or a few each) and a 1 s heartbeat (a trial silent for 3 s is stale). What is
-asserted is the study's bookkeeping: exactly the requested number of complete trials, every trial number
-0..N-1 once, a killed worker's trial failed (without a ``fail_reason`` of its own: its heartbeat stopped) and
-retried once with the same parameters and seeds (Optuna's ``failed_trial`` and ``retry_history``).
+Each case runs ``sb3-trust tune`` in subprocesses, as a user does, with tiny CartPole trials (512 steps: under a
+second on an idle core, 20 s with four workers on two loaded cores) and a 1 s heartbeat (a trial silent for 3 s
+is stale). What is asserted is the study's bookkeeping: exactly the requested number of complete trials, every
+trial number 0..N-1 once, a killed worker's trial failed (without a ``fail_reason`` of its own: its heartbeat
+stopped) and retried once with the same parameters and seeds (Optuna's ``failed_trial`` and ``retry_history``).
+Nothing waits a fixed time: every wait polls for what it waits for, with a timeout.
 
 PostgreSQL: ``SB3_TRUST_TEST_POSTGRES_URL`` names a server whose user may create databases (``.ci/postgres``
 starts one on 127.0.0.1 and prints it); every test gets a database of its own, dropped afterwards. Without the
@@ -52,7 +53,7 @@ CARTPOLE = [
     "--heartbeat-interval", str(HEARTBEAT), "--study-name", STUDY, "--device", "cpu",
     "-p", "n_steps=128", "policy_kwargs=dict(net_arch=[16])",
 ]  # fmt: skip
-TIMEOUT = 240  # seconds for one command; they take 15..40 s on a loaded 2-core machine
+TIMEOUT = 300  # seconds for one command; they take 20..80 s on this loaded 2-core machine
 
 
 # --- storages ---------------------------------------------------------------------------------------------
@@ -116,12 +117,32 @@ class Study:
 # --- commands ---------------------------------------------------------------------------------------------
 
 
+STARTED: list[subprocess.Popen[str]] = []
+STOPPED: list[int] = []
+
+
+@pytest.fixture(autouse=True)
+def _no_command_left_behind() -> Iterator[None]:
+    """A test that fails half-way kills the commands it started, and lets a worker it stopped go on (to see
+    that its command is gone and end)."""
+    yield
+    while STARTED:
+        process = STARTED.pop()
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    while STOPPED:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(STOPPED.pop(), signal.SIGCONT)
+
+
 def start(folder: Path, *args: str) -> subprocess.Popen[str]:
     """``sb3-trust tune ...`` in the background, its output in ``folder/log.txt``."""
     folder.mkdir(parents=True, exist_ok=True)
-    log = (folder / "log.txt").open("w")
     command = [sys.executable, "-m", "sb3_trust.cli", "tune", *CARTPOLE, "--output", str(folder), *args]
-    return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, text=True, env=ENV)
+    with (folder / "log.txt").open("w") as log:
+        STARTED.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, text=True, env=ENV))
+    return STARTED[-1]
 
 
 def finish(process: subprocess.Popen[str], folder: Path) -> str:
@@ -184,9 +205,14 @@ def stop_a_worker_in_a_trial(study: Study, command: subprocess.Popen[str]) -> tu
         if not training or pid is None or parent_pid(pid) != command.pid:
             continue
         os.kill(pid, signal.SIGSTOP)
-        now = study.trials()[trial.number]
-        if now.state == TrialState.RUNNING and worker_pid(now) == pid and not study.write_locked():
-            return now, pid
+        try:
+            now = study.trials()[trial.number]
+            if now.state == TrialState.RUNNING and worker_pid(now) == pid and not study.write_locked():
+                STOPPED.append(pid)
+                return now, pid
+        except BaseException:
+            os.kill(pid, signal.SIGCONT)
+            raise
         os.kill(pid, signal.SIGCONT)  # too late, or it may be writing: another time
     return None
 
