@@ -158,7 +158,16 @@ def test_vec_normalize_statistics_are_saved_and_restored(tmp_path):
 # --- where checkpoints are taken: real signals to this process ------------------------------------------------
 
 
-def test_sigint_in_the_middle_of_a_rollout_saves_the_state_of_the_last_update(tmp_path):
+@pytest.fixture
+def python_sigint():
+    """Python's own Ctrl-C handler during the test: a process started in the background (CI, nohup) inherits
+    SIGINT ignored, and Python then leaves it ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_sigint_in_the_middle_of_a_rollout_saves_the_state_of_the_last_update(tmp_path, python_sigint):
     # the signal arrives 20 steps into the third rollout (steps 128..192)
     probe = Probe(at_step=2 * ROLLOUT + 20, action=lambda: os.kill(os.getpid(), signal.SIGINT))
     model = small_ppo()
@@ -227,7 +236,7 @@ def test_a_resumed_run_ends_at_the_uninterrupted_step_count_and_is_reproducible(
     assert tensors_equal(finals[0], finals[1])
 
 
-def test_signals_after_learn_failed_are_not_swallowed(tmp_path):
+def test_signals_after_learn_failed_are_not_swallowed(tmp_path, python_sigint):
     # learn() left by an exception never calls on_training_end: the callback's handlers are still installed
     def fail() -> None:
         raise ArithmeticError("a failing update")
