@@ -528,7 +528,8 @@ def settings_lines(args: argparse.Namespace) -> list[str]:
             lines.append(
                 f"  - {env_id} (d={d}): sb3-contrib target_kl={kl['reference']['target_kl']:g} on the KL averaged "
                 f"over action dimensions, cg_damping={kl['reference']['cg_damping']:g}; sb3-trust "
-                f"target_kl={kl['ours']['target_kl']:g} on the KL {kl['ours']['kl_action_reduction']}med over "
+                f"target_kl={kl['ours']['target_kl']:g} on the KL "
+                f"{'summed' if kl['ours']['kl_action_reduction'] == 'sum' else 'averaged'} over "
                 f"them, cg_damping={kl['ours']['cg_damping']:g}"
             )
     return lines
