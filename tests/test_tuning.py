@@ -350,3 +350,32 @@ def test_bad_input(case, tmp_path, capsys):
     assert lines[0].startswith("sb3-trust tune: error: ")
     assert message in lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_a_study_of_another_objective_is_refused_without_leaving_a_folder(tmp_path, capsys):
+    from sb3_trust.cli import main
+
+    storage = f"sqlite:///{tmp_path / 'studies.db'}"
+    optuna.create_study(storage=storage, study_name="shared", direction="maximize").set_user_attr("n_timesteps", 999)
+    output = tmp_path / "new-output"
+    argv = ["tune", "--algo", "ppo", "--env", "CartPole-v1", "--n-trials", "1", "--n-timesteps", "512"]
+    status = main([*argv, "--storage", storage, "--study-name", "shared", "--output", str(output)])
+    err = capsys.readouterr().err.strip()
+    assert status == 2
+    assert "made with n_timesteps=999, not 512" in err
+    assert "\n" not in err
+    assert not output.exists()
+
+
+def test_enqueue_reads_numbers_yaml_reads_as_strings():
+    from sb3_trust.tuning.tuner import _parse_enqueue
+
+    space = search_space("ppo", preset_kwargs("ppo", "default"))
+    assert _parse_enqueue("learning_rate=3e-4", space) == {"learning_rate": 3e-4}
+
+
+def test_trial_seeds_stay_in_the_range_sb3_accepts():
+    from sb3_trust.tuning.objective import trial_seeds
+
+    assert trial_seeds(1, n_seeds=2, seed=0) == [2, 3]
+    assert trial_seeds(2**31, n_seeds=2, seed=5) == [5, 6]  # 5 + 2**32 wraps to 5

@@ -138,8 +138,8 @@ def _original_number(trial: optuna.Trial) -> int:
 
 def trial_seeds(number: int, *, n_seeds: int, seed: int = 0) -> list[int]:
     """The seeds of trial ``number``: ``seed + number * n_seeds + k`` for ``k < n_seeds`` (no two trials share
-    one, and rerunning a trial number reruns it exactly)."""
-    return [seed + number * n_seeds + k for k in range(n_seeds)]
+    one, and rerunning a trial number reruns it exactly), modulo 2**32, the range SB3's seeding accepts."""
+    return [(seed + number * n_seeds + k) % 2**32 for k in range(n_seeds)]
 
 
 def evaluation_timestep(index: int, n_timesteps: int, n_evaluations: int) -> int:

@@ -141,6 +141,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
     plan = _plan(settings)
     if "://" in plan.storage_url:
         open_storage(plan.storage_url, heartbeat_interval=settings.heartbeat_interval)  # reachable, before mkdir
+    output_existed = plan.output.exists()
     plan.output.mkdir(parents=True, exist_ok=True)
     spec = StudySpec(
         storage_url=plan.storage_url,
@@ -170,18 +171,24 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         "n_evaluations": settings.n_evaluations,
         "n_eval_episodes": settings.n_eval_episodes,
     }
-    study, created = create_or_load(
-        spec,
-        user_attrs={
-            **objective_attrs,
-            "command": settings.command,
-            "preset": settings.preset,
-            "search": settings.search,
-            "search_space": plan.space.describe(),
-            "base": {run.env_id: to_zoo_entry(run) for run in plan.base_runs},
-        },
-        check=objective_attrs,
-    )
+    try:
+        study, created = create_or_load(
+            spec,
+            user_attrs={
+                **objective_attrs,
+                "command": settings.command,
+                "preset": settings.preset,
+                "search": settings.search,
+                "search_space": plan.space.describe(),
+                "base": {run.env_id: to_zoo_entry(run) for run in plan.base_runs},
+            },
+            check=objective_attrs,
+        )
+    except BadInput:
+        if not output_existed:  # a study of another objective: leave no folder behind (rmdir: only if empty)
+            with contextlib.suppress(OSError):
+                plan.output.rmdir()
+        raise
     spec = replace(spec, n_previous_trials=len(study.get_trials(deepcopy=False)))
     if len(settings.env_ids) > 1:
         spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
@@ -353,6 +360,9 @@ def _parse_enqueue(item: str, space: SearchSpace) -> dict[str, Any]:
             value = yaml.safe_load(text)
         except yaml.YAMLError:
             value = text
+        if isinstance(value, str):
+            with contextlib.suppress(ValueError):
+                value = float(value)  # YAML 1.1 reads 3e-4 (no dot) as a string
         if not dimensions[key].contains(value):
             raise BadInput(f"--enqueue {item!r}: {key}={value!r} is outside {dimensions[key].describe()}")
         changes[key] = value
