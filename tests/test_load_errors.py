@@ -81,6 +81,8 @@ def zips(tmp_path_factory) -> dict[str, Path]:
     rewrite(ppo, folder / "no_version.zip", {"_stable_baselines3_version": None})
     rewrite(ppo, folder / "data_not_json.zip", {"data": b"{'policy_class': <class>"})
     with_data(ppo, folder / "no_spaces.zip", lambda data: data.pop("observation_space"))
+    with_data(ppo, folder / "junk_n_steps.zip", lambda data: data.update(n_steps="many"))
+    with_data(ppo, folder / "junk_policy_kwargs.zip", lambda data: data.update(policy_kwargs=3))
 
     def renamed_policy(data: dict) -> None:
         data["policy_class"][":serialized:"] = base64.b64encode(MISSING_CLASS_PICKLE).decode()
@@ -127,6 +129,13 @@ CASES = {
         ValueError,
         "{path} is damaged or from an incompatible version: its data lacks 'observation_space'",
     ),
+    "a saved value of the wrong kind": (
+        "junk_n_steps",
+        PPO,
+        ValueError,
+        "{path} holds saved data that PPO cannot use ('str' object cannot be interpreted as an integer)",
+    ),
+    "saved policy_kwargs not a mapping": ("junk_policy_kwargs", PPO, ValueError, "{path} holds saved data that PPO"),
     "policy class gone": (
         "renamed_policy",
         PPO,

@@ -528,6 +528,10 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 f"{label} is from an incompatible version: its parameters do not fit {cls.__name__}'s policy "
                 f"({first_line})"
             ) from error
+        except (TypeError, AttributeError, AssertionError, KeyError) as error:
+            # a saved value of the wrong kind reaches the constructor or _setup_model deep inside SB3's load
+            first_line = (str(error).strip().splitlines() or [type(error).__name__])[0]
+            raise ValueError(f"{label} holds saved data that {cls.__name__} cannot use ({first_line})") from error
 
 
 def _action_sampler(
