@@ -122,9 +122,9 @@ def test_numpy_actor_computes_the_torch_actor_mean(algo):
         expected = policy.get_distribution(th.as_tensor(obs)).get_actions(deterministic=True).numpy()
     np.testing.assert_allclose(actor.mean(obs), expected, rtol=1e-5, atol=1e-6)
     np.random.seed(0)  # noqa: NPY002  (the global generator is the one SB3 seeds)
-    first = actor.sample(obs)
+    first = actor.rollout_sampler(1, len(obs))(obs)
     np.random.seed(0)  # noqa: NPY002  (the global generator is the one SB3 seeds)
-    np.testing.assert_array_equal(actor.sample(obs), first)
+    np.testing.assert_array_equal(actor.rollout_sampler(1, len(obs))(obs), first)
 
 
 def test_numpy_actor_declines_structures_it_does_not_cover():

@@ -12,7 +12,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from torch import nn
 
 from sb3_trust import PPO
-from sb3_trust.ppo.ppo import clipped_surrogate_loss, value_function_loss
+from sb3_trust.ppo.ppo import clip_fraction, clipped_surrogate_loss, value_function_loss
 
 SMALL = dict(n_steps=128, batch_size=32, n_epochs=2, policy_kwargs=dict(net_arch=dict(pi=[32], vf=[32])))
 
@@ -20,7 +20,8 @@ SMALL = dict(n_steps=128, batch_size=32, n_epochs=2, policy_kwargs=dict(net_arch
 def test_clipped_surrogate_loss_gradient_and_clip_fraction_by_hand():
     ratio = th.tensor([0.5, 1.0, 1.5, 1.1], requires_grad=True)
     advantages = th.tensor([1.0, -1.0, 2.0, -2.0])
-    loss, clip_fraction = clipped_surrogate_loss(ratio, advantages, clip_range=0.2)
+    loss = clipped_surrogate_loss(ratio, advantages, clip_range=0.2)
+    fraction = clip_fraction(ratio.detach(), clip_range=0.2)
     # per sample min(r A, clip(r, 0.8, 1.2) A):
     #   0.5 * 1 = 0.5   vs 0.8 * 1 = 0.8    -> 0.5  (unclipped term, gradient A = 1)
     #   1.0 * -1 = -1.0 vs 1.0 * -1 = -1.0  -> -1.0 (inside the range, gradient A = -1)
@@ -31,7 +32,7 @@ def test_clipped_surrogate_loss_gradient_and_clip_fraction_by_hand():
     loss.backward()
     np.testing.assert_allclose(ratio.grad.numpy(), [-0.25, 0.25, 0.0, 0.5], atol=1e-7)
     # |r - 1| > 0.2 for samples 0 and 2
-    assert clip_fraction == 0.5
+    assert fraction == 0.5
 
 
 def test_value_loss_with_and_without_clipping_by_hand():

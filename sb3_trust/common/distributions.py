@@ -37,7 +37,12 @@ def gaussian_log_prob(actions: th.Tensor, mean: th.Tensor, log_std: th.Tensor) -
 
 def gaussian_entropy(log_std: th.Tensor, batch_size: int) -> th.Tensor:
     """Entropy of a diagonal Gaussian whose log-std does not depend on the state, repeated per sample."""
-    return (0.5 + LOG_SQRT_2PI + log_std).sum().expand(batch_size)
+    return gaussian_entropy_value(log_std).expand(batch_size)
+
+
+def gaussian_entropy_value(log_std: th.Tensor) -> th.Tensor:
+    """That entropy once (the same for every sample); d entropy / d log_std is 1 per dimension."""
+    return log_std.sum() + log_std.numel() * (0.5 + LOG_SQRT_2PI)
 
 
 def categorical_log_prob_entropy(logits: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:

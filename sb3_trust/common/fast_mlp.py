@@ -14,7 +14,6 @@ None from :meth:`PlainActorCritic.build` and trains through autograd.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import torch as th
@@ -23,6 +22,7 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 from torch.nn import functional as F
 
+from sb3_trust.common.distributions import LOG_SQRT_2PI, gaussian_entropy_value
 from sb3_trust.common.policies import SharedMlpExtractor, TrustActorCriticPolicy
 
 _ACTIVATIONS = {nn.Tanh: "tanh", nn.ReLU: "relu"}
@@ -219,7 +219,7 @@ class GaussianLogProb:
     def __init__(self, actions: th.Tensor, mean: th.Tensor, log_std: th.Tensor) -> None:
         self.inv_std = th.exp(-log_std)
         self.z = (actions - mean) * self.inv_std
-        self.value = -0.5 * self.z.square().sum(1) - (log_std.sum() + mean.shape[1] * _LOG_SQRT_2PI)
+        self.value = -0.5 * self.z.square().sum(1) - (log_std.sum() + mean.shape[1] * LOG_SQRT_2PI)
 
     def backward(self, grad_log_prob: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """d loss / d mean and d loss / d log_std from d loss / d log p (one value per sample)."""
@@ -227,9 +227,4 @@ class GaussianLogProb:
         return g * self.z * self.inv_std, (g * (self.z.square() - 1.0)).sum(0)
 
 
-_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
-
-
-def gaussian_entropy_value(log_std: th.Tensor) -> th.Tensor:
-    """Entropy of the diagonal Gaussian (the same for every sample); d entropy / d log_std is 1 per dimension."""
-    return log_std.sum() + log_std.numel() * (0.5 + _LOG_SQRT_2PI)
+__all__ = ["GaussianLogProb", "Pass", "PlainActorCritic", "PlainMLP", "gaussian_entropy_value"]

@@ -140,12 +140,6 @@ class NumpyGaussianActor:
                 x = activation(x)
         return x
 
-    def sample(self, obs: np.ndarray) -> np.ndarray:
-        mean = self.mean(obs)
-        # the global generator on purpose: SB3's set_random_seed seeds it, as it seeds torch's
-        noise = np.random.standard_normal(mean.shape).astype(np.float32)  # noqa: NPY002
-        return mean + noise * np.exp(self.log_std)
-
     def rollout_sampler(self, n_steps: int, n_envs: int) -> RolloutSampler:
         """``sample`` for the ``n_steps`` steps of one rollout, and the log-probabilities of its actions."""
         return RolloutSampler(self, n_steps, n_envs)

@@ -293,7 +293,7 @@ class PPO(TrustOnPolicyAlgorithm):
         values = values.flatten()
         log_ratio = log_prob - batch.old_log_prob
         ratio = th.exp(log_ratio)
-        policy_loss, _ = clipped_surrogate_loss(ratio, advantages, clip_range)
+        policy_loss = clipped_surrogate_loss(ratio, advantages, clip_range)
         value_loss = value_function_loss(values, batch.old_values, batch.returns, clip_range_vf)
         with th.no_grad():  # for the logged value loss
             if clip_range_vf is not None:
@@ -414,10 +414,9 @@ class _UpdateLog:
         ratio = th.cat([m.ratio for m in self.stepped])
         advantages = th.cat([m.advantages for m in self.stepped])
         sizes = [len(m.ratio) for m in self.stepped]
-        clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
         logger.record("train/entropy_loss", th.stack([m.entropy_loss for m in self.stepped]).mean().item())
         logger.record(
-            "train/policy_gradient_loss", _segment_mean(-th.min(ratio * advantages, clipped * advantages), sizes)
+            "train/policy_gradient_loss", _segment_mean(-clipped_surrogate(ratio, advantages, clip_range), sizes)
         )
         logger.record("train/value_loss", _segment_mean(th.cat([m.value_error for m in self.stepped]).square(), sizes))
         logger.record("train/clip_fraction", _segment_mean((th.abs(ratio - 1) > clip_range).float(), sizes))
@@ -436,13 +435,19 @@ def _segment_mean(values: th.Tensor, sizes: list[int]) -> float:
     return (sums / th.as_tensor(sizes, dtype=values.dtype)).mean().item()
 
 
-def clipped_surrogate_loss(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> tuple[th.Tensor, th.Tensor]:
-    """PPO's clipped surrogate loss ``-mean(min(r A, clip(r, 1 - eps, 1 + eps) A))`` and the fraction of
-    samples whose ratio lies outside ``[1 - eps, 1 + eps]``."""
-    clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
-    loss = -th.min(ratio * advantages, clipped * advantages).mean()
-    clip_fraction = (th.abs(ratio.detach() - 1) > clip_range).float().mean()
-    return loss, clip_fraction
+def clipped_surrogate(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> th.Tensor:
+    """Per sample ``min(r A, clip(r, 1 - eps, 1 + eps) A)``."""
+    return th.min(ratio * advantages, th.clamp(ratio, 1 - clip_range, 1 + clip_range) * advantages)
+
+
+def clipped_surrogate_loss(ratio: th.Tensor, advantages: th.Tensor, clip_range: float) -> th.Tensor:
+    """PPO's clipped surrogate loss ``-mean(min(r A, clip(r, 1 - eps, 1 + eps) A))``."""
+    return -clipped_surrogate(ratio, advantages, clip_range).mean()
+
+
+def clip_fraction(ratio: th.Tensor, clip_range: float) -> th.Tensor:
+    """The fraction of samples whose ratio lies outside ``[1 - eps, 1 + eps]``."""
+    return (th.abs(ratio - 1) > clip_range).float().mean()
 
 
 def value_function_loss(
