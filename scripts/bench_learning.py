@@ -323,21 +323,38 @@ def bootstrap_interval(values: list[float], resamples: int, seed: int = 0) -> tu
     return float(low), float(high)
 
 
-def verdict(ours: dict[str, float], ref: dict[str, float]) -> str:
-    """Compare ours' mean and 95% interval with the reference's; see the 'verdict' section of --help."""
+def bootstrap_difference(
+    ours: list[float], reference: list[float], resamples: int, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap 95% interval of ``mean(ours) - mean(reference)``, each side's seeds resampled
+    with replacement independently (``resamples`` times)."""
+    a, b = np.asarray(ours, dtype=float), np.asarray(reference, dtype=float)
+    rng = np.random.default_rng(seed)
+    differences = (
+        a[rng.integers(0, len(a), size=(resamples, len(a)))].mean(axis=1)
+        - b[rng.integers(0, len(b), size=(resamples, len(b)))].mean(axis=1)
+    )
+    low, high = np.percentile(differences, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def verdict(ours: dict[str, Any], ref: dict[str, Any], margin: float) -> str:
+    """Ours against the reference from the bootstrap interval of the difference of mean final returns; see the
+    'verdict' section of --help. ``ours``/``ref``: :func:`summarize`'s statistics (``diff_low``/``diff_high`` on
+    ours); ``margin``: the tolerated shortfall as a fraction of the reference's mean (in absolute value)."""
     if ours["n"] < 2 or ref["n"] < 2:
         return "n/a (fewer than 2 seeds on a side)"
-    values = [ours["mean"], ours["low"], ours["high"], ref["mean"], ref["low"], ref["high"]]
-    if not all(math.isfinite(v) for v in values):
+    low, high = ours["diff_low"], ours["diff_high"]
+    if not all(math.isfinite(v) for v in (low, high, ref["mean"])):
         return "n/a (missing results)"
-    if ours["low"] > ref["high"]:
-        return "better (at least as good)"
-    if ours["high"] < ref["low"]:
-        return "worse"
-    # the intervals overlap
-    if ours["mean"] >= ref["mean"]:
-        return "no worse (overlapping intervals, ours' mean higher; at least as good)"
-    return "no difference shown (overlapping)"
+    tolerated = margin * abs(ref["mean"])
+    if low > 0:
+        return "better"
+    if high < 0:
+        return "worse" if low < -tolerated else f"worse, by less than {margin:.0%}"
+    if low >= -tolerated:
+        return f"at least as good (within {margin:.0%})"
+    return "not shown (the interval is too wide)"
 
 
 # --- report -----------------------------------------------------------------------------------------------
@@ -384,10 +401,16 @@ def summarize(rows: list[dict[str, Any]], resamples: int) -> dict[tuple[str, str
             wall=float(np.mean([by_seed[s]["wall_seconds_so_far"] for s in seeds])),
             timesteps=sorted({by_seed[s]["timesteps"] for s in seeds}),
         )
+    for impls in out.values():
+        if "ours" in impls and "reference" in impls:
+            ours = impls["ours"]
+            ours["diff_low"], ours["diff_high"] = bootstrap_difference(
+                ours["returns"], impls["reference"]["returns"], resamples
+            )
     return out
 
 
-def report_tables(rows: list[dict[str, Any]], resamples: int) -> list[str]:
+def report_tables(rows: list[dict[str, Any]], resamples: int, margin: float) -> list[str]:
     lines: list[str] = []
     for (algo, env), impls in summarize(rows, resamples).items():
         has_success = any(math.isfinite(s["success"]) for s in impls.values())
@@ -397,8 +420,8 @@ def report_tables(rows: list[dict[str, Any]], resamples: int) -> list[str]:
             "",
             "| impl | final mean return | 95% bootstrap CI | per-seed finals"
             + (" | success rate" if has_success else "")
-            + " | wall s/run | verdict |",
-            "|---|---:|---:|---" + ("|---:" if has_success else "") + "|---:|---|",
+            + " | wall s/run | ours - reference, 95% CI | verdict |",
+            "|---|---:|---:|---" + ("|---:" if has_success else "") + "|---:|---:|---|",
         ]
         for impl in IMPLS:
             if impl not in impls:
@@ -406,14 +429,17 @@ def report_tables(rows: list[dict[str, Any]], resamples: int) -> list[str]:
             s = impls[impl]
             name = "sb3-trust" if impl == "ours" else REFERENCE_NAMES[algo]
             per_seed = ", ".join(f"{seed}: {fmt(r)}" for seed, r in zip(s["seeds"], s["returns"], strict=True))
-            if impl == "ours":
-                judged = verdict(s, impls["reference"]) if "reference" in impls else "n/a (no reference runs)"
+            difference = ""
+            if impl == "ours" and "reference" in impls:
+                judged = verdict(s, impls["reference"], margin)
+                gap = s["mean"] - impls["reference"]["mean"]
+                difference = f"{fmt(gap)} [{fmt(s['diff_low'])}, {fmt(s['diff_high'])}]"
             else:
-                judged = "(reference)"
+                judged = "n/a (no reference runs)" if impl == "ours" else "(reference)"
             success = f" | {fmt(100 * s['success'], 0)}%" if has_success else ""
             lines.append(
                 f"| {name} | {fmt(s['mean'])} | [{fmt(s['low'])}, {fmt(s['high'])}] | {per_seed}{success} | "
-                f"{fmt(s['wall'], 0)} | {judged} |"
+                f"{fmt(s['wall'], 0)} | {difference} | {judged} |"
             )
         if "ours" in impls and "reference" in impls and impls["ours"]["seeds"] != impls["reference"]["seeds"]:
             lines.append("")
@@ -580,15 +606,18 @@ method:
   bootstrap 95% interval ({{resamples}} resamples of the seeds, numpy), the per-seed finals, the mean
   training wall time per run.
 
-verdict (on sb3-trust's row; CI: the 95% bootstrap interval of the mean final return over seeds):
-  better (at least as good)         ours' CI lower bound > the reference's CI upper bound
-  no worse (overlapping intervals, ours' mean higher; at least as good)
-                                    the CIs overlap and ours' mean >= the reference's mean
-  no difference shown (overlapping) the CIs overlap and ours' mean < the reference's mean
-  worse                             ours' CI upper bound < the reference's CI lower bound
-  "at least as good" appears only in the first two. It is a statement about these seeds: with 3 seeds the
-  bootstrap interval is narrow and undercovers (only 10 distinct resamples), so "no worse" means "no sign of
-  worse here", not a test; "better"/"worse" need clearly separated results. Fewer than 2 seeds: n/a.
+verdict (on sb3-trust's row), from the percentile bootstrap 95% interval of the difference of mean final
+returns, ours - reference (each side's seeds resampled independently, {{resamples}} resamples), and a margin
+m = --margin x |reference mean| (default 10%):
+  better                           the interval lies above 0
+  at least as good (within 10%)    the interval contains 0 and lies above -m: any shortfall is smaller than m
+  not shown (the interval is too wide)
+                                   the interval contains 0 and reaches below -m: these seeds cannot tell
+  worse, by less than 10%          the interval lies below 0 and above -m
+  worse                            the interval lies below 0 and reaches below -m
+  Fewer than 2 seeds on a side: n/a. With 3 seeds per side the bootstrap has few distinct resamples and
+  undercovers (the interval is too narrow), so read "at least as good" as "no sign of a shortfall larger
+  than the margin in these seeds", not as a test at the 5% level.
 
 examples:
   python scripts/bench_learning.py                      # TRPO and PPO on 3 MuJoCo envs, 3 seeds, 500k steps
@@ -636,6 +665,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--torch-threads", type=int, default=1, help="torch.set_num_threads in each run")
     parser.add_argument("--bootstrap-resamples", type=int, default=10_000, help="resamples of the bootstrap intervals")
     parser.add_argument(
+        "--margin",
+        type=float,
+        default=0.1,
+        help="the verdict's tolerated shortfall, as a fraction of the reference's mean final return",
+    )
+    parser.add_argument(
         "--csv",
         type=Path,
         default=RESULTS_DIR / "learning.csv",
@@ -648,6 +683,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     for name in ("timesteps", "eval_freq", "eval_episodes", "jobs", "torch_threads", "bootstrap_resamples"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be at least 1")
+    if not 0 <= args.margin < math.inf:
+        parser.error(f"--margin must be a finite fraction >= 0, got {args.margin}")
     args.algos = list(dict.fromkeys(args.algos))
     args.impls = list(dict.fromkeys(args.impls))
     args.envs = list(dict.fromkeys(args.envs))
@@ -744,7 +781,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     rows = read_csv(args.csv)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    footer = report_tables(rows, args.bootstrap_resamples)
+    footer = report_tables(rows, args.bootstrap_resamples, args.margin)
     footer.append(
         "Final return: last deterministic evaluation of each run; CI: percentile bootstrap 95% interval of the "
         f"mean over seeds ({args.bootstrap_resamples:,} resamples); wall s/run: training time per run, "

@@ -294,3 +294,41 @@ def test_features_on_the_fast_path_subprocesses_progress_bar_and_callbacks():
         assert all(len(step["infos"]) == 2 for step in recorder.steps)
     finally:
         env.close()
+
+
+def _two_group_adam(**kwargs: Any) -> th.optim.Adam:
+    generator = th.Generator().manual_seed(0)
+    params = [th.nn.Parameter(th.randn(shape, generator=generator)) for shape in [(4, 3), (4,), (2, 4), (2,)]]
+    return th.optim.Adam(
+        [{"params": params[:2]}, {"params": params[2:], "lr": 1e-3, "weight_decay": 0.1}], lr=3e-4, **kwargs
+    )
+
+
+@pytest.mark.parametrize("kwargs", [{"fused": True, "eps": 1e-5}, {"fused": True, "amsgrad": True}, {}])
+def test_adam_step_equals_torch_adam_bit_for_bit(kwargs: dict[str, Any]):
+    # the direct fused call (the first case) and the fallback to Adam.step (amsgrad, not fused) against
+    # torch.optim.Adam.step on a copy: parameters and optimizer state equal exactly after 5 steps, the first of
+    # which creates the state, with the learning rate of the first group changed in between
+    from sb3_trust.common.optim import _direct_step, adam_step
+
+    ours, reference = _two_group_adam(**kwargs), _two_group_adam(**kwargs)
+    generator = th.Generator().manual_seed(1)
+    direct_steps = 0
+    for i in range(5):
+        for a, b in zip(ours.param_groups, reference.param_groups, strict=True):
+            for p, q in zip(a["params"], b["params"], strict=True):
+                p.grad = th.randn(p.shape, generator=generator)
+                q.grad = p.grad.clone()
+        ours.param_groups[0]["lr"] = reference.param_groups[0]["lr"] = 3e-4 * (i + 1)
+        direct = _direct_step(ours)  # steps (and returns True) when it can; never before the state exists
+        if not direct:
+            adam_step(ours)  # then this falls back to Adam.step
+        direct_steps += direct
+        reference.step()
+    # with fused=True and the defaults, every step after the first is direct; otherwise none
+    assert direct_steps == (4 if kwargs.get("fused") and not kwargs.get("amsgrad") else 0)
+    for a, b in zip(ours.param_groups, reference.param_groups, strict=True):
+        for p, q in zip(a["params"], b["params"], strict=True):
+            assert th.equal(p, q)
+            for key, value in reference.state[q].items():
+                assert th.equal(ours.state[p][key], value), key

@@ -219,12 +219,13 @@ class GaussianLogProb:
     def __init__(self, actions: th.Tensor, mean: th.Tensor, log_std: th.Tensor) -> None:
         self.inv_std = th.exp(-log_std)
         self.z = (actions - mean) * self.inv_std
-        self.value = -0.5 * self.z.square().sum(1) - (log_std.sum() + mean.shape[1] * LOG_SQRT_2PI)
+        self.z_squared = self.z.square()
+        self.value = -0.5 * self.z_squared.sum(1) - (log_std.sum() + mean.shape[1] * LOG_SQRT_2PI)
 
     def backward(self, grad_log_prob: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """d loss / d mean and d loss / d log_std from d loss / d log p (one value per sample)."""
         g = grad_log_prob[:, None]
-        return g * self.z * self.inv_std, (g * (self.z.square() - 1.0)).sum(0)
+        return g * self.z * self.inv_std, (g * (self.z_squared - 1.0)).sum(0)
 
 
 __all__ = ["GaussianLogProb", "Pass", "PlainActorCritic", "PlainMLP", "gaussian_entropy_value"]

@@ -45,6 +45,7 @@ from sb3_trust.common.non_finite import (
     env_name,
     non_finite_entries,
 )
+from sb3_trust.common.optim import adam_step
 from sb3_trust.common.policies import TrustActorCriticPolicy
 from sb3_trust.common.validation import (
     MAX_SEED,
@@ -376,7 +377,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 fast.flat_grad.mul_(th.clamp(max_grad_norm / (norm + 1e-6), max=1.0))
             else:
                 th.nn.utils.clip_grads_with_norm_(parameters, max_grad_norm, norm, foreach=True)
-        optimizer.step()
+        adam_step(optimizer)
         return True
 
     def _store(self, buffer: RolloutBuffer, step: int, actions: np.ndarray, rewards: np.ndarray) -> None:

@@ -1,0 +1,80 @@
+"""The fused Adam step without ``torch.optim.Adam.step``'s per-call Python work.
+
+``Adam(fused=True).step()`` spends about as long in Python (hooks, lazy state, regrouping the tensors by
+device and dtype, converting the step counters) as its one fused kernel takes on the specification's
+142k-parameter network: roughly 0.1 ms of a PPO minibatch's 1-2 ms. :func:`adam_step` calls the same two
+kernels ``torch.optim.Adam`` calls (``_foreach_add_`` on the step counters, then ``_fused_adam_``) with the
+same arguments, on the optimizer's own state, so the parameters and the saved optimizer state are the same
+bit for bit (``tests/test_fast_paths.py`` compares them). Anything it does not cover goes through
+``optimizer.step()``.
+"""
+
+from __future__ import annotations
+
+import torch as th
+from torch.optim import optimizer as optimizer_module
+from torch.optim.optimizer import Optimizer
+
+# hyperparameters whose non-default values adam_step leaves to Adam.step (they change the kernel or its inputs)
+_DEFAULT_FLAGS = {"amsgrad": False, "maximize": False, "capturable": False, "differentiable": False}
+
+
+def adam_step(optimizer: Optimizer) -> None:
+    """``optimizer.step()``, by the direct fused-kernel call when ``optimizer`` is a plain CPU
+    ``torch.optim.Adam(fused=True)`` whose state exists and whose parameters all have gradients."""
+    if not _direct_step(optimizer):
+        optimizer.step()
+
+
+def _direct_step(optimizer: Optimizer) -> bool:
+    if type(optimizer) is not th.optim.Adam or "step" in vars(optimizer):
+        return False  # a subclass, or a step replaced on the instance (a test's probe, say): its own step
+    if optimizer._optimizer_step_pre_hooks or optimizer._optimizer_step_post_hooks:
+        return False
+    if optimizer_module._global_optimizer_pre_hooks or optimizer_module._global_optimizer_post_hooks:
+        return False
+    calls = []
+    for group in optimizer.param_groups:
+        if not group.get("fused") or group.get("decoupled_weight_decay", False) or isinstance(group["lr"], th.Tensor):
+            return False
+        if any(group.get(key, default) != default for key, default in _DEFAULT_FLAGS.items()):
+            return False
+        if any(isinstance(beta, th.Tensor) for beta in group["betas"]):
+            return False
+        params, grads, exp_avgs, exp_avg_sqs, steps = [], [], [], [], []
+        for p in group["params"]:
+            state = optimizer.state.get(p)
+            if p.grad is None or not state or p.device.type != "cpu" or p.grad.is_sparse:
+                return False  # Adam.step skips or initializes these: leave it to Adam
+            params.append(p)
+            grads.append(p.grad)
+            exp_avgs.append(state["exp_avg"])
+            exp_avg_sqs.append(state["exp_avg_sq"])
+            steps.append(state["step"])
+        if len({(p.dtype, s.dtype, s.device) for p, s in zip(params, steps, strict=True)}) > 1:
+            return False  # Adam regroups mixed dtypes into several kernel calls
+        calls.append((group, params, grads, exp_avgs, exp_avg_sqs, steps))
+    with th.no_grad():
+        for group, params, grads, exp_avgs, exp_avg_sqs, steps in calls:
+            if not params:
+                continue
+            beta1, beta2 = group["betas"]
+            th._foreach_add_(steps, 1)
+            th._fused_adam_(
+                params,
+                grads,
+                exp_avgs,
+                exp_avg_sqs,
+                [],
+                steps,
+                amsgrad=False,
+                lr=group["lr"],
+                beta1=beta1,
+                beta2=beta2,
+                weight_decay=group["weight_decay"],
+                eps=group["eps"],
+                maximize=False,
+                grad_scale=None,
+                found_inf=None,
+            )
+    return True
