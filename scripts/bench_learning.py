@@ -330,9 +330,9 @@ def bootstrap_difference(
     with replacement independently (``resamples`` times)."""
     a, b = np.asarray(ours, dtype=float), np.asarray(reference, dtype=float)
     rng = np.random.default_rng(seed)
-    differences = a[rng.integers(0, len(a), size=(resamples, len(a)))].mean(axis=1) - b[
-        rng.integers(0, len(b), size=(resamples, len(b)))
-    ].mean(axis=1)
+    ours_means = a[rng.integers(0, len(a), size=(resamples, len(a)))].mean(axis=1)
+    reference_means = b[rng.integers(0, len(b), size=(resamples, len(b)))].mean(axis=1)
+    differences = ours_means - reference_means
     low, high = np.percentile(differences, [2.5, 97.5])
     return float(low), float(high)
 
