@@ -4,7 +4,8 @@ pass and GAE).
 
 It explains the rollout rows of ``scripts/bench_throughput.py``: collection can reach half the raw environment's
 step rate only if the actor and everything else together cost less than one raw environment step. Each part is
-timed alone with ``time.perf_counter`` (interleaved, median of ``--repeats``), in this process, with
+timed alone with ``time.perf_counter`` (interleaved, the fastest of ``--repeats``: the cost without
+interference from other processes), in this process, with
 ``torch.set_num_threads(1)``. The parts are timed separately, so they need not add up exactly to the whole.
 
     python scripts/profile_rollout.py                       # HalfCheetah-v5 and Pendulum-v1
@@ -14,7 +15,6 @@ timed alone with ``time.perf_counter`` (interleaved, median of ``--repeats``), i
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 from collections.abc import Callable
@@ -80,14 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--envs", nargs="+", default=["HalfCheetah-v5", "Pendulum-v1"], help="gymnasium env ids")
     parser.add_argument("--steps", type=int, default=2048, help="steps per measurement (one rollout)")
-    parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats (median of these)")
+    parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats (the fastest is kept)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     if args.steps < 1 or args.repeats < 1:
         parser.error("--steps and --repeats must be at least 1")
     th.set_num_threads(1)
     print(f"$ python {' '.join(sys.argv)}")
-    print(f"sb3-trust {git_commit()}; {cpu_model()}; torch.set_num_threads(1); median of {args.repeats}\n")
+    print(f"sb3-trust {git_commit()}; {cpu_model()}; torch.set_num_threads(1); fastest of {args.repeats}\n")
     print(
         "| env | raw env.step | Monitor overhead | actor (NumPy, sampled) | everything else | collect_rollouts "
         "| collection / raw rate |"
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         for _ in range(args.repeats):
             for name, measure in measures.items():
                 times[name].append(measure())
-        us = {name: 1e6 * statistics.median(values) for name, values in times.items()}
+        us = {name: 1e6 * min(values) for name, values in times.items()}
         monitor = us["Monitor(env).step"] - us["raw env.step"]
         rest = us["collect_rollouts"] - us["Monitor(env).step"] - us["actor"]
         print(
