@@ -77,6 +77,17 @@ def test_rejected_line_search_restores_actor_bit_identical(monkeypatch):
     assert logged["train/line_search_steps"] == model.line_search_max_iter
 
 
+def test_overflowing_line_search_steps_are_rejected_not_raised():
+    # target_kl=1e30 makes the first candidate steps so long that log_std overflows and torch.distributions
+    # refuses the scale (a ValueError mid-training before); they are rejected like any step outside the region
+    model = TRPO("MlpPolicy", "Pendulum-v1", seed=0, target_kl=1e30, n_steps=2048, batch_size=64)
+    actor_before = [p.detach().clone() for p in model.actor_params]
+    model.learn(2048)
+    for before, after in zip(actor_before, model.actor_params, strict=True):
+        assert th.equal(before, after)  # 0.8**10 of an overflowing step still overflows: all ten rejected
+    assert model.logger.name_to_value["train/line_search_success"] == 0.0
+
+
 def test_update_logs_every_documented_key():
     model = TRPO("MlpPolicy", "Pendulum-v1", seed=0, **SMALL)
     model.learn(512)

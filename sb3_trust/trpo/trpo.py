@@ -274,8 +274,15 @@ class TRPO(TrustOnPolicyAlgorithm):
         with th.no_grad():
             coefficient = 1.0
             for step in range(1, self.line_search_max_iter + 1):
-                assign_flat(actor_params, original + coefficient * max_step * step_direction)
-                new_objective, distribution = self._surrogate(data, advantages)
+                candidate = original + coefficient * max_step * step_direction
+                coefficient *= self.line_search_shrinking_factor
+                if not bool(th.isfinite(candidate).all()):
+                    continue  # a step so long it overflows (a huge target_kl, say): rejected like any other
+                assign_flat(actor_params, candidate)
+                try:
+                    new_objective, distribution = self._surrogate(data, advantages)
+                except ValueError:
+                    continue  # torch.distributions refused the candidate's NaN or infinite outputs: rejected
                 kl = mean_kl(old_distribution, distribution, self.kl_action_reduction)
                 if kl <= self.target_kl and new_objective > objective:
                     stats.update(
@@ -286,7 +293,6 @@ class TRPO(TrustOnPolicyAlgorithm):
                         steps=float(step),
                     )
                     break
-                coefficient *= self.line_search_shrinking_factor
             else:
                 # no acceptable step: restore the actor exactly
                 assign_flat(actor_params, original)
