@@ -194,6 +194,71 @@ def minibatch_parts(env_id: str, seed: int) -> dict[str, Callable[[], float]]:
     }
 
 
+def minibatch_gradient(
+    actor: list[th.Tensor], critic: list[th.Tensor], log_std: th.Tensor, x: th.Tensor, actions: th.Tensor,
+    old_log_prob: th.Tensor, advantages: th.Tensor, returns: th.Tensor,
+) -> list[th.Tensor]:  # fmt: skip
+    """The PPO minibatch gradient of fast_mlp's closed form as one pure function of tensors (2-hidden-layer Tanh
+    actor and critic, clip range 0.2, vf_coef 0.5, ent_coef 0.01), for torch.compile to trace whole."""
+    n, dim = actions.shape
+
+    def forward(w: list[th.Tensor]) -> list[th.Tensor]:
+        h1 = th.tanh(th.addmm(w[1], x, w[0].t()))
+        h2 = th.tanh(th.addmm(w[3], h1, w[2].t()))
+        return [h1, h2, th.addmm(w[5], h2, w[4].t())]
+
+    def backward(w: list[th.Tensor], h: list[th.Tensor], g: th.Tensor) -> list[th.Tensor]:
+        grads = [g.t() @ h[1], g.sum(0)]
+        g = (g @ w[4]) * (1 - h[1] * h[1])
+        grads = [g.t() @ h[0], g.sum(0), *grads]
+        g = (g @ w[2]) * (1 - h[0] * h[0])
+        return [g.t() @ x, g.sum(0), *grads]
+
+    a, c = forward(actor), forward(critic)
+    inv_std = th.exp(-log_std)
+    z = (actions - a[2]) * inv_std
+    z_squared = z * z
+    log_prob = -0.5 * z_squared.sum(1) - (log_std.sum() + dim * 0.9189385332046727)
+    ratio = th.exp(log_prob - old_log_prob)
+    surrogate = ratio * advantages
+    clipped = th.clamp(ratio, 0.8, 1.2) * advantages
+    grad_log_prob = th.where(surrogate <= clipped, surrogate, 0.0) * (-1.0 / n)
+    grad_mean = grad_log_prob[:, None] * z * inv_std
+    grad_log_std = (grad_log_prob[:, None] * (z_squared - 1.0)).sum(0) - 0.01
+    grad_values = ((c[2].flatten() - returns) * (1.0 / n))[:, None]
+    return [*backward(actor, a, grad_mean), *backward(critic, c, grad_values), grad_log_std]
+
+
+def compile_parts(env_id: str, seed: int, repeats: int) -> dict[str, float]:
+    """Seconds to compile :func:`minibatch_gradient` and microseconds per call, eager and compiled."""
+    model = sb3_trust.PPO("MlpPolicy", make_vec_env(env_id, 1, seed=seed), seed=seed)
+    model.learn(model.n_steps)
+    fast = model.plain_actor_critic()
+    assert fast is not None
+    assert fast.actor is not None
+    data = model.rollout_tensors()
+    rows = slice(0, model.batch_size)
+    weights = [[p.detach() for p in net.parameters()] for net in (fast.actor, fast.critic)]
+    arguments = (*weights, model.policy.log_std.detach(), fast.inputs(data.observations)[rows])  # type: ignore[arg-type]
+    arguments += (data.actions[rows], data.old_log_prob[rows], data.advantages[rows], data.returns[rows])
+    start = time.perf_counter()
+    compiled = th.compile(minibatch_gradient, fullgraph=True, dynamic=False)
+    compiled(*arguments)
+    compile_seconds = time.perf_counter() - start
+
+    def per_call(function: Callable[..., Any]) -> Callable[[], float]:
+        def run() -> float:
+            start = time.perf_counter()
+            for _ in range(200):
+                function(*arguments)
+            return (time.perf_counter() - start) / 200
+
+        return run
+
+    us = fastest({"eager": per_call(minibatch_gradient), "compiled": per_call(compiled)}, repeats)
+    return {"compile_seconds": compile_seconds, **us}
+
+
 def fastest(measures: dict[str, Callable[[], float]], repeats: int) -> dict[str, float]:
     """Microseconds: the fastest of ``repeats`` interleaved runs of each measure."""
     times: dict[str, list[float]] = {name: [] for name in measures}
@@ -207,7 +272,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--envs", nargs="+", default=["HalfCheetah-v5", "Pendulum-v1"], help="gymnasium env ids")
     parser.add_argument(
-        "--tables", nargs="+", choices=["rollout", "minibatch"], default=["rollout", "minibatch"], help="what to time"
+        "--tables",
+        nargs="+",
+        choices=["rollout", "minibatch", "compile"],
+        default=["rollout", "minibatch"],
+        help="what to time (compile: torch.compile of the closed-form minibatch gradient, eager against compiled; "
+        "needs a C++ compiler, about 30 s per env)",
     )
     parser.add_argument("--steps", type=int, default=2048, help="rollout steps per measurement (one rollout)")
     parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats (the fastest is kept)")
@@ -241,6 +311,20 @@ def main(argv: list[str] | None = None) -> int:
             print("| part | µs |\n|---|---:|")
             for name, value in us.items():
                 print(f"| {name} | {value:.0f} |")
+    if "compile" in args.tables:
+        print(
+            "\n| env | compile time | eager µs per minibatch | compiled | saved per minibatch "
+            "| break-even minibatches |"
+        )
+        print("|---|---:|---:|---:|---:|---:|")
+        for env_id in args.envs:
+            r = compile_parts(env_id, args.seed, args.repeats)
+            saved = r["eager"] - r["compiled"]
+            even = f"{r['compile_seconds'] * 1e6 / saved:,.0f}" if saved > 0 else "never"
+            print(
+                f"| {env_id} | {r['compile_seconds']:.1f} s | {r['eager']:.0f} | {r['compiled']:.0f} "
+                f"| {saved:.0f} | {even} |"
+            )
     return 0
 
 
