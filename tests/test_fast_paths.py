@@ -255,11 +255,12 @@ def test_lean_dummy_vec_env_keeps_reused_info_dicts_apart():
     assert all("terminal_observation" not in step[3][0] for step in lean[1:200])  # never leaks into others
 
 
-def test_rollout_sampler_log_probs_are_those_of_its_actions():
+@pytest.mark.parametrize("n_steps", [4, 256])  # the actor's weights as views (short rollouts) or C-order copies
+def test_rollout_sampler_log_probs_are_those_of_its_actions(n_steps: int):
     model = PPO("MlpPolicy", "HalfCheetah-v5", seed=5)
     actor = model.policy.numpy_actor()
     assert actor is not None
-    sampler = actor.rollout_sampler(n_steps=4, n_envs=3)
+    sampler = actor.rollout_sampler(n_steps=n_steps, n_envs=3)
     obs = np.stack([model.observation_space.sample() for _ in range(3)]).clip(-5, 5)
     for t in range(4):
         actions = sampler(obs)

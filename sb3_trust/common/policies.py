@@ -150,6 +150,10 @@ class NumpyGaussianActor:
         return RolloutSampler(self, n_steps, n_envs)
 
 
+# rollouts at least this long (steps per env) run the actor on C-order copies of its weights (RolloutSampler)
+_COPY_WEIGHTS_MIN_STEPS = 128
+
+
 class RolloutSampler:
     """Samples the actions of one rollout's steps; knows their log-probabilities before the first step.
 
@@ -171,10 +175,11 @@ class RolloutSampler:
         )
         self._scaled_noise = iter((noise * np.exp(log_std)).astype(np.float32))
         # C-contiguous copies of the transposed weights: a one-observation product with them is faster than
-        # with the transposed views (9.8 against 15.6 us per step for HalfCheetah-v5's actor, measured here)
-        self._layers = [
-            (np.ascontiguousarray(weight_t), bias, activation) for weight_t, bias, activation in actor.layers
-        ]
+        # with the transposed views (9.8 against 15.6 us per step for HalfCheetah-v5's actor, measured here),
+        # but the copy costs about 70 us, which only long rollouts repay (not A2C's 5 steps)
+        self._layers = actor.layers
+        if n_steps >= _COPY_WEIGHTS_MIN_STEPS:
+            self._layers = [(np.ascontiguousarray(w), bias, activation) for w, bias, activation in actor.layers]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         actions = self.actor.mean(obs, self._layers)
