@@ -258,13 +258,14 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         # SB3 switches modes twice per update (collection, training); walking every submodule costs ~0.4 ms
         # per switch, a quarter of an A2C update. Skip the walk when the mode is already set.
         # Switching walks every submodule through nn.Module.train's recursion; the module list is fixed after
-        # construction, so it is collected once and the flags set directly (same result as train(mode)).
+        # construction, so it is collected once and the flags set directly (same result as train(mode)), in
+        # each module's __dict__, where nn.Module keeps ``training`` (its __setattr__ costs ~5 us a call)
         if self.training != mode:
             modules = self.__dict__.get("_all_modules")
             if modules is None:
                 modules = self.__dict__["_all_modules"] = list(self.modules())
             for module in modules:
-                module.training = mode
+                module.__dict__["training"] = mode
 
     # --- normalization ----------------------------------------------------------------------------------
 
