@@ -158,7 +158,8 @@ class A2C(TrustOnPolicyAlgorithm):
             loss.backward()
         else:  # the closed form overwrites every gradient: nothing to zero
             policy_loss, value_loss, entropy_loss = self._plain_gradients(fast, data, advantages)
-        parameters = list(self.policy.parameters())
+        # (walking the modules for their parameters costs ~20 us; the closed form keeps the list)
+        parameters = list(self.policy.parameters()) if fast is None else fast.parameters
         self._non_finite_steps.start_update()
         if self._gradient_step(self.policy.optimizer, parameters, self.max_grad_norm, fast):
             self._n_updates += 1
