@@ -27,7 +27,7 @@ import shlex
 import sys
 import time
 import traceback
-from collections import defaultdict
+from collections import Counter, defaultdict
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -59,6 +59,7 @@ CSV_FIELDS = [
     "cg_damping",
     "normalize",
     "net",
+    "commit",  # sb3-trust's commit the run was made at (a CSV without this column reads as "unknown")
 ]
 
 # TRPO: sb3-contrib's defaults, read from its signature and passed explicitly to both implementations
@@ -367,6 +368,7 @@ def read_csv(path: Path) -> list[dict[str, Any]]:
             parsed["seed"] = int(row["seed"])
             parsed["timesteps"] = int(row["timesteps"])
             parsed["final"] = int(row["final"])
+            parsed["commit"] = row.get("commit") or "unknown"
             for key in ("mean_return", "success_rate", "wall_seconds_so_far"):
                 parsed[key] = float(row[key]) if row[key] not in ("", "nan") else float("nan")
             rows.append(parsed)
@@ -725,6 +727,7 @@ def csv_value(value: Any) -> Any:
 def train_all(args: argparse.Namespace) -> bool:
     """Run every spec, appending each finished run's rows to the CSV; returns False if a run failed."""
     specs = run_specs(args)
+    commit = git_commit()
     args.csv.parent.mkdir(parents=True, exist_ok=True)
     with args.csv.open("w", newline="") as f:
         csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
@@ -748,7 +751,7 @@ def train_all(args: argparse.Namespace) -> bool:
             with args.csv.open("a", newline="") as f:
                 writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)
                 for row in result["rows"]:
-                    writer.writerow({k: csv_value(row[k]) for k in CSV_FIELDS})
+                    writer.writerow({k: csv_value(row[k]) for k in CSV_FIELDS if k != "commit"} | {"commit": commit})
             final = result["rows"][-1]
             success = "" if not math.isfinite(final["success_rate"]) else f", success {final['success_rate']:.0%}"
             print(
@@ -766,6 +769,8 @@ def main(argv: list[str] | None = None) -> int:
     command = "python " + shlex.join(sys.argv if argv is None else [sys.argv[0], *argv])
     header = [f"$ {command}", "", f"Learning benchmark, {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC"]
     header += machine_lines(args.torch_threads)
+    if args.report_only:  # machine_lines names the commit of this report, not of the runs
+        header.append("- report only: the runs' commits are listed under the tables")
     if not args.report_only:
         header += settings_lines(args)
     header.append("")
@@ -786,6 +791,8 @@ def main(argv: list[str] | None = None) -> int:
         f"mean over seeds ({args.bootstrap_resamples:,} resamples); wall s/run: training time per run, "
         "evaluations excluded. Verdict rule: see --help."
     )
+    commits = Counter(row["commit"] for row in rows if row["final"])
+    footer.append("Runs by sb3-trust commit: " + ", ".join(f"{c}: {n}" for c, n in sorted(commits.items())) + ".")
     if not args.report_only:
         footer.append(f"Total wall time {time.perf_counter() - wall_start:.0f} s; load average at end: {load}.")
     print("\n".join(footer), flush=True)
