@@ -375,8 +375,14 @@ def read_csv(path: Path) -> list[dict[str, Any]]:
     return rows
 
 
-def fmt(value: float, digits: int = 1) -> str:
-    return "-" if not math.isfinite(value) else f"{value:,.{digits}f}"
+def fmt(value: float, digits: int | None = None) -> str:
+    """``value`` with ``digits`` decimals; by default 1, or 3 for values under 10 in magnitude (FetchReach's
+    returns are around -1)."""
+    if not math.isfinite(value):
+        return "-"
+    if digits is None:
+        digits = 3 if abs(value) < 10 else 1
+    return f"{value:,.{digits}f}"
 
 
 def summarize(rows: list[dict[str, Any]], resamples: int) -> dict[tuple[str, str], dict[str, dict[str, Any]]]:
