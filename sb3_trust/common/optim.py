@@ -6,10 +6,13 @@ device and dtype, converting the step counters) as its one fused kernel takes on
 kernels ``torch.optim.Adam`` calls (``_foreach_add_`` on the step counters, then ``_fused_adam_``) with the
 same arguments, on the optimizer's own state, so the parameters and the saved optimizer state are the same
 bit for bit (``tests/test_fast_paths.py`` compares them). Anything it does not cover goes through
-``optimizer.step()``.
+``optimizer.step()``, and so does everything when the private kernels differ from what this module expects
+(another torch version): a one-time check against ``Adam.step`` on a tiny optimizer decides.
 """
 
 from __future__ import annotations
+
+import functools
 
 import torch as th
 from torch.optim import optimizer as optimizer_module
@@ -26,7 +29,31 @@ def adam_step(optimizer: Optimizer) -> None:
         optimizer.step()
 
 
-def _direct_step(optimizer: Optimizer) -> bool:
+@functools.cache
+def direct_step_matches_adam() -> bool:
+    """Whether this torch's private kernels and hook registries are the ones :func:`_direct_step` uses, and its
+    steps equal ``Adam.step``'s bit for bit (checked once, on two steps of a 3-parameter optimizer)."""
+    try:
+        generator = th.Generator().manual_seed(0)
+        start, grads = th.randn(3, generator=generator), [th.randn(3, generator=generator) for _ in range(2)]
+        ours, reference = (th.optim.Adam([th.nn.Parameter(start.clone())], fused=True, eps=1e-5) for _ in range(2))
+        for i, grad in enumerate(grads):
+            for optimizer in (ours, reference):
+                optimizer.param_groups[0]["params"][0].grad = grad.clone()
+            if i == 0 or not _direct_step(ours, checked=True):
+                ours.step()  # the first step creates the state
+            reference.step()
+        return all(
+            th.equal(a, b)
+            for a, b in zip(ours.param_groups[0]["params"], reference.param_groups[0]["params"], strict=True)
+        )
+    except (AttributeError, RuntimeError, TypeError, ValueError):
+        return False
+
+
+def _direct_step(optimizer: Optimizer, checked: bool = False) -> bool:
+    if not checked and not direct_step_matches_adam():
+        return False
     if type(optimizer) is not th.optim.Adam or "step" in vars(optimizer):
         return False  # a subclass, or a step replaced on the instance (a test's probe, say): its own step
     if optimizer._optimizer_step_pre_hooks or optimizer._optimizer_step_post_hooks:
