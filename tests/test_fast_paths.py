@@ -333,3 +333,17 @@ def test_adam_step_equals_torch_adam_bit_for_bit(kwargs: dict[str, Any]):
             assert th.equal(p, q)
             for key, value in reference.state[q].items():
                 assert th.equal(ours.state[p][key], value), key
+
+
+def test_adam_step_falls_back_when_the_kernel_check_fails(monkeypatch):
+    from sb3_trust.common import optim
+
+    assert optim.direct_step_matches_adam()  # this torch's kernels are the expected ones: the direct path runs
+    optimizer = _two_group_adam(fused=True)
+    for group in optimizer.param_groups:
+        for p in group["params"]:
+            p.grad = th.ones_like(p)
+    optimizer.step()  # creates the state
+    assert optim._direct_step(optimizer)
+    monkeypatch.setattr(optim, "direct_step_matches_adam", lambda: False)  # as on a torch whose kernels differ
+    assert not optim._direct_step(optimizer)
