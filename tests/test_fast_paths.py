@@ -78,6 +78,26 @@ def test_ppo_closed_form_minibatch_equals_autograd(kwargs: dict[str, Any]):
     assert fast.approx_kl().item() == pytest.approx(reference.approx_kl().item(), rel=1e-4, abs=1e-8)
 
 
+def test_ppo_overflowing_ratio_gives_nan_gradients_on_both_paths():
+    # one sample's ratio overflows to inf and its advantage is 0: autograd's gradient is inf * 0 = NaN, and
+    # the closed form must give NaN too, so that the non-finite check discards the step on either path
+    model = PPO("MlpPolicy", "Pendulum-v1", seed=1, n_steps=256, batch_size=64)
+    model.learn(256)
+    net = model.plain_actor_critic()
+    assert net is not None
+    data = model.rollout_tensors()
+    index = th.arange(64)
+    batch, advantages = data.rows(index), data.advantages[index].clone()
+    batch.old_log_prob[0], advantages[0] = -1e4, 0.0
+    params = list(model.policy.parameters())
+    _clear(params)
+    model._autograd_minibatch(batch, advantages, 0.2, None).backward()
+    assert not all(bool(g.isfinite().all()) for g in _grads(params))
+    _clear(params)
+    model._plain_minibatch(net, net.inputs(data.observations)[index], batch, advantages, 0.2, None).backward()
+    assert not bool(net.flat_grad.isfinite().all())
+
+
 @pytest.mark.parametrize("net_arch", [None, {"pi": [64, 64], "vf": [64, 64]}], ids=["shared-trunk", "separate"])
 def test_a2c_closed_form_gradients_equal_autograd(net_arch: dict[str, list[int]] | None):
     model = A2C(
@@ -347,3 +367,31 @@ def test_adam_step_falls_back_when_the_kernel_check_fails(monkeypatch):
     assert optim._direct_step(optimizer)
     monkeypatch.setattr(optim, "direct_step_matches_adam", lambda: False)  # as on a torch whose kernels differ
     assert not optim._direct_step(optimizer)
+
+
+def test_adam_step_calls_registered_hooks_through_adam_step():
+    # a global step hook (or one on the optimizer) means Adam.step, which calls it; the one-time kernel check
+    # declines rather than call the user's hook on its own throwaway optimizers
+    from torch.optim.optimizer import register_optimizer_step_pre_hook
+
+    from sb3_trust.common import optim
+
+    optimizer = _two_group_adam(fused=True)
+    for group in optimizer.param_groups:
+        for p in group["params"]:
+            p.grad = th.ones_like(p)
+    optimizer.step()  # creates the state
+    seen: list[int] = []
+    handle = register_optimizer_step_pre_hook(lambda opt, args, kwargs: seen.append(id(opt)))
+    try:
+        assert not optim.direct_step_matches_adam.__wrapped__()  # the uncached check, hooks present
+        assert seen == []
+        optim.adam_step(optimizer)
+        assert seen == [id(optimizer)]
+    finally:
+        handle.remove()
+    local = optimizer.register_step_pre_hook(lambda opt, args, kwargs: seen.append(0))
+    optim.adam_step(optimizer)
+    assert seen[-1] == 0
+    local.remove()
+    assert optim._direct_step(optimizer)

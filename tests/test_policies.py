@@ -136,6 +136,20 @@ def test_numpy_actor_declines_structures_it_does_not_cover():
     silu.learn(64)  # and the torch path takes over
 
 
+def test_set_training_mode_reaches_a_torchscript_submodule():
+    # a scripted module keeps its training flag in C++, behind its own __setattr__
+    model = PPO("MlpPolicy", "Pendulum-v1")
+    scripted = th.jit.script(th.nn.Sequential(th.nn.Dropout(0.5)))
+    model.policy.add_module("scripted", scripted)
+    model.policy.__dict__.pop("_all_modules", None)  # the cached module list predates the new module
+    model.policy.set_training_mode(False)
+    assert not scripted.training
+    x = th.ones(1000)
+    assert th.equal(scripted(x), x)  # dropout off
+    model.policy.set_training_mode(True)
+    assert scripted.training
+
+
 def test_set_training_mode_reaches_every_submodule():
     policy = PPO("MlpPolicy", "Pendulum-v1").policy
     policy.set_training_mode(False)

@@ -88,6 +88,23 @@ def test_overflowing_line_search_steps_are_rejected_not_raised():
     assert model.logger.name_to_value["train/line_search_success"] == 0.0
 
 
+def test_other_value_errors_in_the_line_search_are_raised(monkeypatch):
+    # only torch.distributions' refusal of a candidate's outputs counts as a rejection; a bug still surfaces
+    model = TRPO("MlpPolicy", "Pendulum-v1", seed=0, **SMALL)
+    surrogate = TRPO._surrogate
+    calls = []
+
+    def failing_candidates(self, data, advantages):
+        calls.append(1)
+        if len(calls) > 1:  # the first call is the objective before the step; the rest are candidates
+            raise ValueError("a bug in a custom distribution")
+        return surrogate(self, data, advantages)
+
+    monkeypatch.setattr(TRPO, "_surrogate", failing_candidates)
+    with pytest.raises(ValueError, match="a bug in a custom distribution"):
+        model.learn(256)
+
+
 def test_update_logs_every_documented_key():
     model = TRPO("MlpPolicy", "Pendulum-v1", seed=0, **SMALL)
     model.learn(512)

@@ -158,10 +158,11 @@ class RolloutSampler:
     """Samples the actions of one rollout's steps; knows their log-probabilities before the first step.
 
     The parameters do not change during collection, so the weights are copied once (into the layout fastest for
-    single observations), the noise of every step is drawn in one call, the standard deviation computed once,
-    and each action's log-probability follows from its noise alone:
+    single observations; the same actions to float32 rounding), the noise of every step is drawn in one call,
+    the standard deviation computed once, and each action's log-probability follows from its noise alone:
     ``a = mu + sigma * z`` has ``log p(a) = -|z|^2 / 2 - sum(log sigma) - d log(2 pi) / 2``. That saves the
-    actor's share of the batched pass at the end of the rollout (only values are left to compute there).
+    actor's share of the batched pass at the end of the rollout (only values are left to compute there). A
+    callback that changes the policy's parameters during collection therefore acts from the next rollout.
     """
 
     def __init__(self, actor: NumpyGaussianActor, n_steps: int, n_envs: int) -> None:
@@ -265,7 +266,10 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
             if modules is None:
                 modules = self.__dict__["_all_modules"] = list(self.modules())
             for module in modules:
-                module.__dict__["training"] = mode
+                if type(module).__setattr__ is nn.Module.__setattr__:
+                    module.__dict__["training"] = mode
+                else:  # a module with its own __setattr__ (a TorchScript module keeps the flag in C++)
+                    module.training = mode
 
     # --- normalization ----------------------------------------------------------------------------------
 

@@ -337,8 +337,9 @@ class PPO(TrustOnPolicyAlgorithm):
             with th.no_grad():
                 # d/d ratio of -mean(min(r A, clip(r) A)): -A / n where the unclipped term is the minimum
                 # (where both are equal, inside the clip range, autograd splits A between them: the same sum);
-                # times d ratio / d log p = r: -r A / n, and r A is the surrogate itself
-                grad_log_prob = th.where(surrogate <= clipped, surrogate, 0.0) * (-1.0 / n)
+                # times d ratio / d log p = r. (Not the surrogate r A itself: with r = inf and A = 0 autograd's
+                # gradient is NaN, which the non-finite check must see; where(.., r A, 0) would give 0.)
+                grad_log_prob = th.where(surrogate <= clipped, advantages, 0.0) * ratio * (-1.0 / n)
                 grad_mean, grad_log_std = log_prob.backward(grad_log_prob)
                 grad_values = value_error * (2.0 * self.vf_coef / n)
                 if clip_range_vf is not None:

@@ -281,8 +281,12 @@ class TRPO(TrustOnPolicyAlgorithm):
                 assign_flat(actor_params, candidate)
                 try:
                     new_objective, distribution = self._surrogate(data, advantages)
-                except ValueError:
-                    continue  # torch.distributions refused the candidate's NaN or infinite outputs: rejected
+                except ValueError as error:
+                    # torch.distributions' argument validation refused the candidate's outputs (NaN, or an
+                    # infinite or zero scale): rejected. Any other ValueError is a real error.
+                    if not str(error).startswith("Expected parameter"):
+                        raise
+                    continue
                 kl = mean_kl(old_distribution, distribution, self.kl_action_reduction)
                 if kl <= self.target_kl and new_objective > objective:
                     stats.update(
