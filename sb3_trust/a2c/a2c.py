@@ -15,7 +15,7 @@ from torch.nn import functional as F
 from sb3_trust.a2c.policies import MlpPolicy, MultiInputPolicy
 from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm
-from sb3_trust.common.validation import check_base_arguments, check_number
+from sb3_trust.common.validation import check_number
 
 SelfA2C = TypeVar("SelfA2C", bound="A2C")
 
@@ -99,15 +99,6 @@ class A2C(TrustOnPolicyAlgorithm):
         check_number("ent_coef", ent_coef)
         check_number("vf_coef", vf_coef, low=0.0)
         check_number("max_grad_norm", max_grad_norm, low=0.0, low_open=True, allow_none=True)
-        check_base_arguments(
-            policy,
-            self.policy_aliases,
-            env,
-            use_sde=use_sde,
-            verbose=verbose,
-            device=device,
-            rollout_buffer_kwargs=rollout_buffer_kwargs,
-        )
         super().__init__(
             policy,
             env,
@@ -117,7 +108,7 @@ class A2C(TrustOnPolicyAlgorithm):
             gae_lambda=gae_lambda,
             ent_coef=ent_coef,
             vf_coef=vf_coef,
-            max_grad_norm=max_grad_norm,  # type: ignore[arg-type]
+            max_grad_norm=max_grad_norm,
             use_sde=use_sde,
             sde_sample_freq=sde_sample_freq,
             rollout_buffer_class=rollout_buffer_class,

@@ -50,6 +50,7 @@ from sb3_trust.common.policies import TrustActorCriticPolicy
 from sb3_trust.common.validation import (
     MAX_SEED,
     ROLLOUT_BUFFER_ARGUMENTS,
+    check_base_arguments,
     check_bool,
     check_choice,
     check_class,
@@ -154,6 +155,20 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
     """SB3's ``OnPolicyAlgorithm`` with sb3-trust's rollout collection; TRPO, PPO and A2C derive from it."""
 
     policy: ActorCriticPolicy
+
+    def __init__(self, policy: Any, env: Any, **kwargs: Any) -> None:
+        # the arguments SB3's __init__ acts on at once, checked before it sees them (each subclass has checked
+        # its own first); the subclasses pass every argument by keyword
+        check_base_arguments(
+            policy,
+            self.policy_aliases,
+            env,
+            use_sde=kwargs.get("use_sde", False),
+            verbose=kwargs.get("verbose", 0),
+            device=kwargs.get("device", "auto"),
+            rollout_buffer_kwargs=kwargs.get("rollout_buffer_kwargs"),
+        )
+        super().__init__(policy, env, **kwargs)
 
     @staticmethod
     def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:

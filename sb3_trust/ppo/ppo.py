@@ -16,7 +16,7 @@ from torch.nn import functional as F
 
 from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
-from sb3_trust.common.validation import check_base_arguments, check_number
+from sb3_trust.common.validation import check_number
 from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
 
 SelfPPO = TypeVar("SelfPPO", bound="PPO")
@@ -128,15 +128,6 @@ class PPO(TrustOnPolicyAlgorithm):
         check_number(
             "critic_learning_rate", critic_learning_rate, low=0.0, low_open=True, allow_none=True, schedule=True
         )
-        check_base_arguments(
-            policy,
-            self.policy_aliases,
-            env,
-            use_sde=use_sde,
-            verbose=verbose,
-            device=device,
-            rollout_buffer_kwargs=rollout_buffer_kwargs,
-        )
         super().__init__(
             policy,
             env,
@@ -146,7 +137,7 @@ class PPO(TrustOnPolicyAlgorithm):
             gae_lambda=gae_lambda,
             ent_coef=ent_coef,
             vf_coef=vf_coef,
-            max_grad_norm=max_grad_norm,  # type: ignore[arg-type]
+            max_grad_norm=max_grad_norm,
             use_sde=use_sde,
             sde_sample_freq=sde_sample_freq,
             rollout_buffer_class=rollout_buffer_class,

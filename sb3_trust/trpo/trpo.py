@@ -24,7 +24,7 @@ from sb3_trust.common.fisher import (
 )
 from sb3_trust.common.math import assign_flat, conjugate_gradient, flatten
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
-from sb3_trust.common.validation import check_base_arguments, check_choice, check_number
+from sb3_trust.common.validation import check_choice, check_number
 from sb3_trust.trpo.policies import MlpPolicy, MultiInputPolicy
 
 SelfTRPO = TypeVar("SelfTRPO", bound="TRPO")
@@ -138,15 +138,6 @@ class TRPO(TrustOnPolicyAlgorithm):
         check_number("ent_coef", ent_coef, low=0.0)
         check_choice("fisher_vector_product", fisher_vector_product, FVP_METHODS)
         check_choice("kl_action_reduction", kl_action_reduction, ACTION_REDUCTIONS)
-        check_base_arguments(
-            policy,
-            self.policy_aliases,
-            env,
-            use_sde=use_sde,
-            verbose=verbose,
-            device=device,
-            rollout_buffer_kwargs=rollout_buffer_kwargs,
-        )
         super().__init__(
             policy,
             env,
