@@ -99,3 +99,38 @@ def test_parallel_workers_in_subprocesses():
         assert model._n_updates == 10  # 100 steps / (5 steps * 2 workers)
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("closed_form", [True, False])
+def test_updates_equal_sb3_a2c_on_the_same_rollouts(closed_form: bool):
+    # Given SB3's network, optimizer (RMSprop with SB3's settings; the specification's default is Adam) and
+    # hyperparameters, sb3-trust's A2C updates equal SB3's on the same weights and rollouts, through the
+    # closed-form gradients and through autograd. Several updates: RMSprop's first step is about
+    # lr * sign(gradient) * 10, so one alone would hide a wrong gradient of the right sign.
+    import stable_baselines3
+
+    net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
+    rms_prop = dict(optimizer_class=th.optim.RMSprop, optimizer_kwargs=dict(alpha=0.99, eps=1e-5, weight_decay=0))
+    args = dict(learning_rate=7e-4, n_steps=16, gae_lambda=1.0, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5)
+    reference = stable_baselines3.A2C("MlpPolicy", "HalfCheetah-v5", policy_kwargs=net, seed=0, **args)
+    ours = A2C("MlpPolicy", "HalfCheetah-v5", policy_kwargs={**net, **rms_prop}, seed=0, **args)
+    assert type(reference.policy.optimizer) is type(ours.policy.optimizer)
+    assert reference.policy.optimizer.defaults == ours.policy.optimizer.defaults
+    ours.policy.load_state_dict(reference.policy.state_dict())
+    if not closed_form:
+        ours._plain_net = (ours.policy, None)  # the cache says: no closed form, use autograd
+    assert (ours.plain_actor_critic() is not None) == closed_form
+    reference_train, reference.train = reference.train, lambda: None
+    before = {name: p.detach().clone() for name, p in ours.policy.named_parameters()}
+    by_name = dict(reference.policy.named_parameters())
+    for update in range(8):
+        # a rollout collected by SB3 with its current weights (equal to ours while the updates agree)
+        reference.learn(16, reset_num_timesteps=update == 0)
+        ours.set_logger(reference.logger)
+        for name in ["observations", "actions", "values", "log_probs", "advantages", "returns"]:
+            setattr(ours.rollout_buffer, name, getattr(reference.rollout_buffer, name).copy())
+        reference_train()
+        ours.train()
+        for name, param in ours.policy.named_parameters():
+            th.testing.assert_close(param, by_name[name], rtol=1e-4, atol=1e-6, msg=f"update {update}: {name}")
+    assert all(not th.equal(param, before[name]) for name, param in ours.policy.named_parameters())

@@ -242,3 +242,42 @@ def test_logged_means_are_means_over_minibatches_of_minibatch_means():
     assert v["train/entropy_loss"] == pytest.approx(-2.0)
     kl_first = np.mean([r - 1 - np.log(r) for r in (1.0, 1.5, 0.5)])
     assert v["train/approx_kl"] == pytest.approx((kl_first + (0.1 - np.log(1.1))) / 2, rel=1e-5)
+
+
+@pytest.mark.parametrize("closed_form", [True, False])
+def test_update_equals_sb3_ppo_on_the_same_rollout(monkeypatch, closed_form: bool):
+    # With advantage normalization off (its scope is the one documented difference: the specification
+    # normalizes over the rollout, SB3 per minibatch), one update of sb3-trust's PPO equals one of SB3's PPO
+    # on the same weights, rollout and minibatches, through the closed-form gradients and through autograd:
+    # 3 epochs of 4 minibatches, 12 Adam steps with clipping, each side's own optimizer code.
+    import stable_baselines3
+
+    net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
+    args = dict(n_steps=256, batch_size=64, n_epochs=3, ent_coef=0.01, normalize_advantage=False, seed=0)
+    reference = stable_baselines3.PPO("MlpPolicy", "HalfCheetah-v5", policy_kwargs=net, **args)
+    ours = PPO("MlpPolicy", "HalfCheetah-v5", policy_kwargs=net, **args)
+    ours.policy.load_state_dict(reference.policy.state_dict())
+    if not closed_form:
+        ours._plain_net = (ours.policy, None)  # the cache says: no closed form, use autograd
+    assert (ours.plain_actor_critic() is not None) == closed_form
+    reference_train, reference.train = reference.train, lambda: None
+    reference.learn(256)  # one rollout, collected by SB3, not trained on yet
+    for name in ["observations", "actions", "values", "log_probs", "advantages", "returns"]:
+        setattr(ours.rollout_buffer, name, getattr(reference.rollout_buffer, name).copy())
+
+    # SB3 shuffles with np.random.permutation once per epoch; sb3-trust gets the same orders through th.randperm
+    orders: list[np.ndarray] = []
+    permutation = np.random.permutation
+    monkeypatch.setattr(np.random, "permutation", lambda n: orders.append(permutation(n)) or orders[-1])
+    reference_train()
+    assert len(orders) == 3
+    replay = iter(orders)
+    monkeypatch.setattr(th, "randperm", lambda n, device=None: th.as_tensor(next(replay)))
+    ours.set_logger(reference.logger)
+    before = {name: p.detach().clone() for name, p in ours.policy.named_parameters()}
+    ours.train()
+
+    by_name = dict(reference.policy.named_parameters())
+    for name, param in ours.policy.named_parameters():
+        assert not th.equal(param, before[name]), name  # every parameter was trained
+        th.testing.assert_close(param, by_name[name], rtol=1e-4, atol=1e-6, msg=name)
