@@ -681,7 +681,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--csv",
         type=Path,
         default=RESULTS_DIR / "learning.csv",
-        help="CSV of every evaluation point (overwritten; the PNGs and the .md report go in its directory)",
+        help="CSV of every evaluation point (overwritten unless --append; the PNGs and the .md report go in its "
+        "directory)",
+    )
+    parser.add_argument(
+        "--append",
+        action="store_true",
+        help="keep the runs already in --csv and add the new ones (the report covers all); a run whose "
+        "implementation, algorithm, env and seed already has a final row is skipped, so an interrupted benchmark "
+        "resumes where it stopped",
     )
     parser.add_argument(
         "--report-only", action="store_true", help="train nothing: rebuild the tables and plots from --csv"
@@ -730,13 +738,30 @@ def csv_value(value: Any) -> Any:
     return value
 
 
+def finished_runs(path: Path) -> set[tuple[str, str, str, int]]:
+    """(impl, algo, env, seed) of every run with a final row in the CSV at ``path``; exits with a one-line
+    message if the file is not a CSV this script wrote."""
+    with path.open(newline="") as f:
+        header = next(csv.reader(f), [])
+    if header != CSV_FIELDS:
+        sys.exit(f"--append: {path} is not a CSV of this benchmark (its columns are not {', '.join(CSV_FIELDS)})")
+    return {(r["impl"], r["algo"], r["env"], r["seed"]) for r in read_csv(path) if r["final"]}
+
+
 def train_all(args: argparse.Namespace) -> bool:
     """Run every spec, appending each finished run's rows to the CSV; returns False if a run failed."""
     specs = run_specs(args)
     commit = git_commit()
     args.csv.parent.mkdir(parents=True, exist_ok=True)
-    with args.csv.open("w", newline="") as f:
-        csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
+    if args.append and args.csv.exists():
+        done_before = finished_runs(args.csv)
+        skipped = [s for s in specs if (s.impl, s.algo, s.env_id, s.seed) in done_before]
+        specs = [s for s in specs if s not in skipped]
+        for spec in skipped:
+            print(f"{spec.label}: already in {args.csv}, skipped", file=sys.stderr)
+    else:
+        with args.csv.open("w", newline="") as f:
+            csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
     ok = True
     start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
