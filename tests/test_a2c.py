@@ -11,7 +11,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 from torch import nn
 
 from sb3_trust import A2C
-from sb3_trust.common.policies import SharedMlpExtractor
+from sb3_trust.common.policies import SharedMlpExtractor, structure_key
 
 
 def test_defaults_equal_the_specification():
@@ -118,7 +118,11 @@ def test_updates_equal_sb3_a2c_on_the_same_rollouts(closed_form: bool):
     assert reference.policy.optimizer.defaults == ours.policy.optimizer.defaults
     ours.policy.load_state_dict(reference.policy.state_dict())
     if not closed_form:
-        ours._plain_net = (ours.policy, None)  # the cache says: no closed form, use autograd
+        ours._plain_net = (
+            ours.policy,
+            None,
+            structure_key(ours.policy),
+        )  # cached: no closed form (autograd)
     assert (ours.plain_actor_critic() is not None) == closed_form
     reference_train, reference.train = reference.train, lambda: None
     before = {name: p.detach().clone() for name, p in ours.policy.named_parameters()}

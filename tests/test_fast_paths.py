@@ -21,6 +21,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_trust import A2C, PPO, TRPO
+from sb3_trust.common.policies import structure_key
 from sb3_trust.common.vec_env import LeanDummyVecEnv
 
 
@@ -132,7 +133,11 @@ def test_trpo_closed_form_critic_regression_equals_autograd():
         model = TRPO("MlpPolicy", "Pendulum-v1", seed=3, n_steps=256, batch_size=64, n_critic_updates=3)
         model.learn(256)
         if not fast:
-            model._plain_net = (model.policy, None)  # the cache says: no closed form, use autograd
+            model._plain_net = (
+                model.policy,
+                None,
+                structure_key(model.policy),
+            )  # cached: no closed form (autograd)
         th.manual_seed(0)  # the same minibatch permutations on both sides
         model._update_critic(model.rollout_tensors())
         return [p.detach().clone() for p in model.critic_params]

@@ -140,14 +140,46 @@ def test_set_training_mode_reaches_a_torchscript_submodule():
     # a scripted module keeps its training flag in C++, behind its own __setattr__
     model = PPO("MlpPolicy", "Pendulum-v1")
     scripted = th.jit.script(th.nn.Sequential(th.nn.Dropout(0.5)))
+    model.policy.set_training_mode(True)  # the module list is cached before the new module arrives
+    model.policy.set_training_mode(False)
     model.policy.add_module("scripted", scripted)
-    model.policy.__dict__.pop("_all_modules", None)  # the cached module list predates the new module
+    model.policy.set_training_mode(True)  # a module added after construction is switched too
+    assert scripted.training
     model.policy.set_training_mode(False)
     assert not scripted.training
     x = th.ones(1000)
     assert th.equal(scripted(x), x)  # dropout off
     model.policy.set_training_mode(True)
     assert scripted.training
+
+
+def test_fast_paths_follow_modules_replaced_or_frozen_after_construction():
+    # The NumPy actor and the closed-form passes are built from the policy's modules and cached; replacing a
+    # module, or freezing a parameter, after they are built must act as it does on SB3's autograd path.
+    model = PPO(
+        "MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32, n_epochs=1, seed=0, policy_kwargs=dict(net_arch=[16])
+    )
+    model.learn(64)  # both caches built
+    policy = model.policy
+    head = th.nn.Linear(16, 1)
+    th.nn.init.zeros_(head.weight)
+    th.nn.init.constant_(head.bias, 0.5)
+    policy.action_net = head
+    obs = np.zeros((1, 3), dtype=np.float32)
+    actor = policy.numpy_actor()
+    assert actor is not None
+    np.testing.assert_allclose(actor.mean(obs), [[0.5]])  # the new head's output, not the old head's
+    plain = model.plain_actor_critic()
+    assert plain is not None
+    assert plain.actor is not None
+    assert plain.actor.layers[-1].linear is head
+    # a parameter frozen after construction: the closed form no longer covers the trainable set, so training
+    # falls back to autograd, which leaves it alone, as SB3 does
+    policy.log_std.requires_grad_(False)
+    frozen = policy.log_std.detach().clone()
+    model.learn(64, reset_num_timesteps=False)
+    assert model.plain_actor_critic() is None
+    assert th.equal(policy.log_std, frozen)
 
 
 def test_set_training_mode_reaches_every_submodule():

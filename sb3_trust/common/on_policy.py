@@ -46,7 +46,7 @@ from sb3_trust.common.non_finite import (
     non_finite_entries,
 )
 from sb3_trust.common.optim import adam_step
-from sb3_trust.common.policies import TrustActorCriticPolicy
+from sb3_trust.common.policies import TrustActorCriticPolicy, same_structure, structure_key
 from sb3_trust.common.validation import (
     MAX_SEED,
     ROLLOUT_BUFFER_ARGUMENTS,
@@ -233,10 +233,12 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             check_rollout_size(self.n_steps, self.env.num_envs, self.observation_space, self.action_space)
 
     def plain_actor_critic(self) -> PlainActorCritic | None:
-        """The closed-form training passes for the current policy, when its structure allows them (cached)."""
+        """The closed-form training passes for the current policy, when its structure allows them (cached while
+        the policy's modules and trainable parameters stay the same: :func:`structure_key`)."""
+        key = structure_key(self.policy)
         cached = getattr(self, "_plain_net", None)
-        if cached is None or cached[0] is not self.policy:
-            cached = (self.policy, PlainActorCritic.build(self.policy))
+        if cached is None or cached[0] is not self.policy or not same_structure(key, cached[2]):
+            cached = (self.policy, PlainActorCritic.build(self.policy), key)
             self._plain_net = cached
         return cached[1]
 

@@ -15,6 +15,7 @@ expressions on the hot paths (diagonal Gaussian, categorical); every other case 
 from __future__ import annotations
 
 import functools
+import operator
 from collections.abc import Callable
 from typing import Any
 
@@ -75,6 +76,35 @@ class SharedMlpExtractor(nn.Module):
 
 
 # activations the NumPy actor knows (in place, on float32 arrays)
+def structure_key(module: nn.Module) -> list[Any]:
+    """Every submodule and parameter of ``module``, and whether each parameter trains: compare two keys with
+    :func:`same_structure`.
+
+    The fast paths (the NumPy actor, the closed-form passes) are built from the modules they find and cached;
+    a cache is valid while this key is unchanged. It changes when a layer is replaced (``policy.action_net =
+    nn.Linear(...)``), a parameter is replaced or frozen (``requires_grad_(False)``), not when values change in
+    place (optimizer steps, ``load_state_dict``). About 3 us for the specification's policy."""
+    key: list[Any] = []
+    stack: list[nn.Module | None] = [module]
+    pop, push, add = stack.pop, stack.extend, key.append
+    while stack:
+        mod = pop()
+        add(mod)
+        if mod is None:  # a child registered as None
+            continue
+        for param in mod._parameters.values():
+            add(param)
+            add(param is not None and param.requires_grad)
+        push(mod._modules.values())
+    return key
+
+
+def same_structure(key: list[Any], other: list[Any] | None) -> bool:
+    """Whether two :func:`structure_key` results name the same objects (by identity: tensors' ``==`` is
+    elementwise)."""
+    return other is not None and len(key) == len(other) and all(map(operator.is_, key, other))
+
+
 _NUMPY_ACTIVATIONS: dict[type[nn.Module], Callable[[np.ndarray], np.ndarray]] = {
     nn.Tanh: lambda x: np.tanh(x, out=x),
     nn.ReLU: lambda x: np.maximum(x, 0.0, out=x),
@@ -258,14 +288,16 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
     def set_training_mode(self, mode: bool) -> None:
         # SB3 switches modes twice per update (collection, training); walking every submodule costs ~0.4 ms
         # per switch, a quarter of an A2C update. Skip the walk when the mode is already set.
-        # Switching walks every submodule through nn.Module.train's recursion; the module list is fixed after
-        # construction, so it is collected once and the flags set directly (same result as train(mode)), in
-        # each module's __dict__, where nn.Module keeps ``training`` (its __setattr__ costs ~5 us a call)
+        # Switching walks every submodule through nn.Module.train's recursion; the module list is collected
+        # once (again when a module is replaced: structure_key) and the flags set directly (same result as
+        # train(mode)), in each module's __dict__, where nn.Module keeps ``training`` (its __setattr__ costs
+        # ~5 us a call)
         if self.training != mode:
-            modules = self.__dict__.get("_all_modules")
-            if modules is None:
-                modules = self.__dict__["_all_modules"] = list(self.modules())
-            for module in modules:
+            key = structure_key(self)
+            cached = self.__dict__.get("_all_modules")
+            if cached is None or not same_structure(key, cached[0]):
+                cached = self.__dict__["_all_modules"] = (key, list(self.modules()))
+            for module in cached[1]:
                 if type(module).__setattr__ is nn.Module.__setattr__:
                     module.__dict__["training"] = mode
                 else:  # a module with its own __setattr__ (a TorchScript module keeps the flag in C++)
@@ -329,12 +361,14 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         """A NumPy evaluation of the actor for rollout steps, when the policy has the plain structure.
 
         Cached: the actor holds views of the parameters, valid as long as each parameter keeps its storage
-        (optimizers and ``load_state_dict`` write in place); a parameter given new storage rebuilds it."""
+        (optimizers and ``load_state_dict`` write in place) and the modules are the same (:func:`structure_key`);
+        a parameter given new storage, or a module replaced, rebuilds it."""
+        key = structure_key(self)
         cached = self.__dict__.get("_numpy_actor")
-        if cached is not None and cached.views_valid():
-            return cached
+        if cached is not None and same_structure(key, cached[0]) and (cached[1] is None or cached[1].views_valid()):
+            return cached[1]
         actor = NumpyGaussianActor.build(self)
-        self.__dict__["_numpy_actor"] = actor
+        self.__dict__["_numpy_actor"] = (key, actor)
         return actor
 
     def sample_actions(self, obs: PyTorchObs) -> th.Tensor:
