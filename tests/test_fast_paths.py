@@ -281,21 +281,24 @@ def test_lean_dummy_vec_env_keeps_reused_info_dicts_apart():
 
 
 @pytest.mark.parametrize("n_steps", [4, 256])  # the actor's weights as views (short rollouts) or C-order copies
-def test_rollout_sampler_log_probs_are_those_of_its_actions(n_steps: int):
+@pytest.mark.parametrize("n_envs", [1, 3])  # one environment runs on 1-D rows
+def test_rollout_sampler_log_probs_are_those_of_its_actions(n_steps: int, n_envs: int):
     model = PPO("MlpPolicy", "HalfCheetah-v5", seed=5)
     actor = model.policy.numpy_actor()
     assert actor is not None
-    sampler = actor.rollout_sampler(n_steps=n_steps, n_envs=3)
-    obs = np.stack([model.observation_space.sample() for _ in range(3)]).clip(-5, 5)
+    sampler = actor.rollout_sampler(n_steps=n_steps, n_envs=n_envs)
+    obs = np.stack([model.observation_space.sample() for _ in range(n_envs)]).clip(-5, 5)
     for t in range(4):
         actions = sampler(obs)
+        assert actions.shape == (n_envs, 6)
+        assert actions.dtype == np.float32
         with th.no_grad():
             _, log_prob, _ = ActorCriticPolicy.evaluate_actions(model.policy, th.as_tensor(obs), th.as_tensor(actions))
         np.testing.assert_allclose(sampler.log_probs[t], log_prob.numpy(), rtol=1e-5, atol=1e-5)
     np.random.seed(0)  # noqa: NPY002  (the global generator is the one SB3 seeds)
-    first = actor.rollout_sampler(2, 3)(obs)
+    first = actor.rollout_sampler(2, n_envs)(obs)
     np.random.seed(0)  # noqa: NPY002
-    np.testing.assert_array_equal(actor.rollout_sampler(2, 3)(obs), first)
+    np.testing.assert_array_equal(actor.rollout_sampler(2, n_envs)(obs), first)
 
 
 @pytest.mark.parametrize("algo", [PPO, A2C, TRPO])

@@ -22,7 +22,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictRolloutBuffer, RolloutBuffer
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, ConvertCallback
 from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
@@ -272,12 +272,22 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
 
         sample_actions = _action_sampler(policy, self.device, n_rollout_steps, env.num_envs)
         is_box = isinstance(self.action_space, spaces.Box)
-        low, high = (self.action_space.low, self.action_space.high) if is_box else (0.0, 0.0)  # type: ignore[attr-defined]
+        low = high = np.zeros(0)
+        if is_box:
+            # the bounds as full (n_envs, ...) arrays: np.minimum/np.maximum on equal shapes take a third of
+            # the time they take broadcasting (n_envs, d) against (d,), and a third of np.clip's
+            rows = (env.num_envs, *self.action_space.shape)  # type: ignore[misc]
+            low = np.ascontiguousarray(np.broadcast_to(self.action_space.low, rows))  # type: ignore[attr-defined]
+            high = np.ascontiguousarray(np.broadcast_to(self.action_space.high, rows))  # type: ignore[attr-defined]
         truncated_final_obs: list[tuple[int, int, Any]] = []
         # transitions left out of training (non_finite="skip"): rows (step, env)
         skipped = np.zeros((n_rollout_steps, env.num_envs), dtype=bool)
 
         step_env = vec_env_stepper(env)
+        # SB3 wraps "no callback" in a ConvertCallback of None, whose on_step reads nothing: the locals need
+        # not be collected for it every step (about 1 us)
+        callback_reads_locals = not (type(callback) is ConvertCallback and callback.callback is None)
+        store = _step_store(rollout_buffer)
         new_obs: Any = self._last_obs
         dones: np.ndarray = self._last_episode_starts  # type: ignore[assignment]
         for step in range(n_rollout_steps):
@@ -287,7 +297,6 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             actions = sample_actions(self._last_obs)
             clipped_actions = actions
             if is_box:
-                # np.minimum/np.maximum: np.clip's result for about half its per-call cost
                 clipped_actions = (
                     policy.unscale_action(actions)
                     if policy.squash_output
@@ -299,13 +308,14 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             if not all_finite(new_obs, rewards):
                 self._non_finite_transitions(env, step, new_obs, rewards, dones, skipped, truncated_final_obs)
 
-            callback.update_locals(locals())
+            if callback_reads_locals:
+                callback.update_locals(locals())
             if not callback.on_step():
                 return False
             self._update_info_buffer(infos, dones)
 
-            self._store(rollout_buffer, step, actions, rewards)
-            if dones.any():
+            store(step, self._last_obs, actions, rewards, self._last_episode_starts)  # type: ignore[arg-type]
+            if np.count_nonzero(dones):  # np.count_nonzero: a third of dones.any()'s time
                 for idx in np.flatnonzero(dones):
                     info = infos[idx]
                     final_obs = info.get("terminal_observation")
@@ -396,16 +406,6 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 th.nn.utils.clip_grads_with_norm_(parameters, max_grad_norm, norm, foreach=True)
         adam_step(optimizer)
         return True
-
-    def _store(self, buffer: RolloutBuffer, step: int, actions: np.ndarray, rewards: np.ndarray) -> None:
-        if isinstance(buffer, DictRolloutBuffer):
-            for key, value in self._last_obs.items():  # type: ignore[union-attr]
-                buffer.observations[key][step] = value.reshape(buffer.observations[key][step].shape)
-        else:
-            _assign(buffer.observations[step], self._last_obs)  # type: ignore[arg-type]
-        _assign(buffer.actions[step], actions)
-        buffer.rewards[step] = rewards
-        buffer.episode_starts[step] = self._last_episode_starts
 
     def _finish_rollout(
         self,
@@ -600,6 +600,31 @@ def _reset_env(env: VecEnv, idx: int) -> Any:
     return obs
 
 
-def _assign(target: np.ndarray, value: np.ndarray) -> None:
-    """``target[...] = value``, reshaped when the shapes differ (Discrete observations arrive as ``(n_envs,)``)."""
-    target[...] = value if value.shape == target.shape else value.reshape(target.shape)
+def _step_store(buffer: RolloutBuffer) -> Callable[[int, Any, np.ndarray, np.ndarray, np.ndarray], None]:
+    """``store(step, obs, actions, rewards, episode_starts)``: one step's row of ``buffer``. Arrays arrive as
+    ``(n_envs, ...)``, reshaped to the buffer's rows where they differ (Discrete observations and actions
+    arrive as ``(n_envs,)``)."""
+    observations, actions_rows = buffer.observations, buffer.actions
+    rewards_rows, starts_rows = buffer.rewards, buffer.episode_starts
+    action_shape = actions_rows.shape[1:]
+    if isinstance(buffer, DictRolloutBuffer):
+        dict_rows = buffer.observations
+        obs_shapes = {key: rows.shape[1:] for key, rows in dict_rows.items()}
+
+        def store_obs(step: int, obs: Any) -> None:
+            for key, value in obs.items():
+                dict_rows[key][step] = value.reshape(obs_shapes[key])
+
+    else:
+        obs_shape = observations.shape[1:]
+
+        def store_obs(step: int, obs: Any) -> None:
+            observations[step] = obs if obs.shape == obs_shape else obs.reshape(obs_shape)
+
+    def store(step: int, obs: Any, actions: np.ndarray, rewards: np.ndarray, starts: np.ndarray) -> None:
+        store_obs(step, obs)
+        actions_rows[step] = actions if actions.shape == action_shape else actions.reshape(action_shape)
+        rewards_rows[step] = rewards
+        starts_rows[step] = starts
+
+    return store

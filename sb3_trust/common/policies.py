@@ -204,7 +204,11 @@ class RolloutSampler:
         self.log_probs = (-0.5 * np.square(noise).sum(axis=-1) - log_std.sum() - 0.5 * dim * np.log(2 * np.pi)).astype(
             np.float32
         )
-        self._scaled_noise = iter((noise * np.exp(log_std)).astype(np.float32))
+        scaled_noise = (noise * np.exp(log_std)).astype(np.float32)
+        # one environment: the steps run on 1-D rows, whose elementwise operations skip broadcasting (a third
+        # less time for each bias addition); the action is returned as the (1, dim) row callers expect
+        self._single = n_envs == 1
+        self._scaled_noise = iter(scaled_noise[:, 0] if self._single else scaled_noise)
         # C-contiguous copies of the transposed weights: a one-observation product with them is faster than
         # with the transposed views (9.8 against 15.6 us per step for HalfCheetah-v5's actor, measured here),
         # but the copy costs about 70 us, which only long rollouts repay (not A2C's 5 steps)
@@ -213,6 +217,10 @@ class RolloutSampler:
             self._layers = [(np.ascontiguousarray(w), bias, activation) for w, bias, activation in actor.layers]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self._single:
+            action = self.actor.mean(obs.reshape(-1), self._layers)
+            action += next(self._scaled_noise)
+            return action[None]
         actions = self.actor.mean(obs, self._layers)
         actions += next(self._scaled_noise)
         return actions
