@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
 import pytest
 import torch as th
+from stable_baselines3.common.distributions import DiagGaussianDistribution
 
 th.set_num_threads(1)
 
@@ -11,3 +17,34 @@ th.set_num_threads(1)
 @pytest.fixture(autouse=True)
 def _seed() -> None:
     th.manual_seed(0)
+
+
+@pytest.fixture
+def replayed_randomness(
+    monkeypatch: pytest.MonkeyPatch,
+) -> Callable[[np.ndarray, list[np.ndarray]], contextlib.AbstractContextManager[None]]:
+    """``replayed_randomness(noise, orders)``: a context in which SB3 / sb3-contrib and sb3-trust draw the same
+    randomness, so that their training runs can be compared number for number.
+
+    - Gaussian action noise: each row of ``noise`` (shape ``(n_envs, action_dim)``), step by step. SB3 samples
+      through ``DiagGaussianDistribution.sample`` every step; sb3-trust draws a rollout's noise at its start
+      with ``np.random.standard_normal``.
+    - Minibatch orders: the arrays of ``orders`` in turn, for SB3's ``np.random.permutation`` (its rollout
+      buffer's ``get``) and for sb3-trust's ``th.randperm``.
+    """
+
+    @contextlib.contextmanager
+    def replay(noise: np.ndarray, orders: list[np.ndarray]) -> Iterator[None]:
+        rows, permutations = iter(noise), iter(orders)
+
+        def sample(self: Any) -> th.Tensor:
+            return self.distribution.mean + self.distribution.stddev * th.as_tensor(next(rows))
+
+        with monkeypatch.context() as patch:
+            patch.setattr(DiagGaussianDistribution, "sample", sample)
+            patch.setattr(np.random, "standard_normal", lambda shape: np.stack([next(rows) for _ in range(shape[0])]))
+            patch.setattr(np.random, "permutation", lambda n: next(permutations))
+            patch.setattr(th, "randperm", lambda n, device=None: th.as_tensor(next(permutations)))
+            yield
+
+    return replay

@@ -347,3 +347,35 @@ def test_update_equals_sb3_contrib(reduction: str):
     # the logged KL is in each reduction's own units, d times sb3-contrib's for "sum"; sb3-contrib measures
     # KL(new || old), we measure the paper's KL(old || new): equal to second order, here within 5%
     assert ours.logger.name_to_value["train/kl_divergence"] == pytest.approx(d * contrib_kl, rel=5e-2)
+
+
+def test_training_equals_sb3_contrib_given_the_same_noise_and_minibatches(replayed_randomness):
+    # End to end, as for PPO (tests/test_ppo.py): collection with time-limit bootstrapping, GAE, advantage
+    # normalization, the analytic Fisher-vector product, conjugate gradient, line search and the closed-form
+    # critic regression give sb3-contrib's TRPO's parameters given the same action noise and minibatch orders.
+    # Two rollouts and two updates each.
+    net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
+    args = dict(n_steps=256, batch_size=64, n_critic_updates=3, seed=0, policy_kwargs=net)
+    rng = np.random.default_rng(1)
+    noise = rng.standard_normal((512, 1, 1))
+    # per update, sb3-contrib shuffles the whole rollout once for the policy step, then once per critic epoch
+    full, critic = (
+        [rng.permutation(256) for _ in range(2)],
+        [[rng.permutation(256) for _ in range(3)] for _ in range(2)],
+    )
+    initial = sb3_contrib.TRPO("MlpPolicy", "Pendulum-v1", **args).policy.state_dict()
+    initial["value_net.bias"].fill_(50.0)  # values far from 0: bootstrapping truncated episodes matters
+
+    def trained(algo: type, orders: list[np.ndarray]) -> dict[str, th.Tensor]:
+        with replayed_randomness(noise, orders):
+            model = algo("MlpPolicy", "Pendulum-v1", **args)
+            model.policy.load_state_dict(initial)
+            model.learn(512)
+        return {name: p.detach().clone() for name, p in model.policy.named_parameters()}
+
+    reference = trained(sb3_contrib.TRPO, [*full[:1], *critic[0], *full[1:], *critic[1]])
+    ours = trained(TRPO, [*critic[0], *critic[1]])
+    for name, param in ours.items():
+        assert not th.equal(param, initial[name]), name  # trained
+        # the analytic and the autograd Fisher-vector products round differently: within 1e-6 here
+        th.testing.assert_close(param, reference[name], rtol=1e-4, atol=5e-6, msg=name)
