@@ -189,6 +189,10 @@ def test_logs_every_documented_key():
         (dict(target_kl=-0.1), "target_kl"),
         (dict(max_grad_norm=0.0), "max_grad_norm"),
         (dict(gae_lambda=1.2), "gae_lambda must be a number in [0, 1]"),
+        (
+            dict(normalize_advantage="batch"),
+            "normalize_advantage must be one of True, False, 'rollout', 'minibatch', got 'batch'",
+        ),
     ],
 )
 def test_invalid_hyperparameters_raise_value_error(kwargs, message):
@@ -288,31 +292,33 @@ def test_update_equals_sb3_ppo_on_the_same_rollout(monkeypatch, closed_form: boo
         th.testing.assert_close(param, by_name[name], rtol=1e-4, atol=1e-6, msg=name)
 
 
-def test_training_equals_sb3_ppo_given_the_same_noise_and_minibatches(replayed_randomness):
+@pytest.mark.parametrize(("ours_normalization", "sb3_normalization"), [("minibatch", True), (False, False)])
+def test_training_equals_sb3_ppo_given_the_same_noise_and_minibatches(
+    replayed_randomness, ours_normalization, sb3_normalization
+):
     # End to end: rollout collection (the NumPy actor, the lean VecEnv, time-limit bootstrapping on
     # Pendulum-v1's 200-step episodes), GAE and the closed-form updates give SB3's PPO's parameters when both
-    # draw the same action noise and minibatch orders, from the same weights, with advantage normalization off
-    # (its scope is the one documented difference). Two rollouts and two updates (8 Adam steps) each.
+    # draw the same action noise and minibatch orders, from the same weights, with the advantages normalized
+    # per minibatch on both sides (normalize_advantage="minibatch" here, True in SB3) or not at all. Two
+    # rollouts and two updates (8 Adam steps) each.
     from stable_baselines3 import PPO as SB3PPO
 
     net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
-    args = dict(
-        n_steps=256, batch_size=128, n_epochs=2, ent_coef=0.01, normalize_advantage=False, seed=0, policy_kwargs=net
-    )
+    args = dict(n_steps=256, batch_size=128, n_epochs=2, ent_coef=0.01, seed=0, policy_kwargs=net)
     rng = np.random.default_rng(0)
     noise = rng.standard_normal((512, 1, 1))  # every action's standard normal draw, step by step
     orders = [rng.permutation(256) for _ in range(4)]  # every epoch's minibatch order
     initial = SB3PPO("MlpPolicy", "Pendulum-v1", **args).policy.state_dict()
     initial["value_net.bias"].fill_(50.0)  # values far from 0: bootstrapping truncated episodes matters
 
-    def trained(algo: type) -> dict[str, th.Tensor]:
+    def trained(algo: type, normalize_advantage: bool | str) -> dict[str, th.Tensor]:
         with replayed_randomness(noise, orders):
-            model = algo("MlpPolicy", "Pendulum-v1", **args)
+            model = algo("MlpPolicy", "Pendulum-v1", normalize_advantage=normalize_advantage, **args)
             model.policy.load_state_dict(initial)
             model.learn(512)
         return {name: p.detach().clone() for name, p in model.policy.named_parameters()}
 
-    reference, ours = trained(SB3PPO), trained(PPO)
+    reference, ours = trained(SB3PPO, sb3_normalization), trained(PPO, ours_normalization)
     for name, param in ours.items():
         assert not th.equal(param, initial[name]), name  # trained
         th.testing.assert_close(param, reference[name], rtol=1e-5, atol=5e-7, msg=name)  # here: within 1e-7

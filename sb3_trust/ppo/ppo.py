@@ -21,6 +21,9 @@ from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
 
 SelfPPO = TypeVar("SelfPPO", bound="PPO")
 
+# what normalize_advantage may name besides True (= "rollout") and False
+ADVANTAGE_SCOPES = ("rollout", "minibatch")
+
 # bounds of the KL-adaptive learning rate, and its factor (rsl_rl's values)
 ADAPTIVE_LR_MIN, ADAPTIVE_LR_MAX, ADAPTIVE_LR_FACTOR = 1e-5, 1e-2, 1.5
 
@@ -49,7 +52,10 @@ class PPO(TrustOnPolicyAlgorithm):
     :param clip_range: Clipping parameter of the probability ratio, constant or a schedule
     :param clip_range_vf: Clipping parameter of the value function around the rollout's values (in reward
         units), constant or a schedule; ``None`` (default) disables value clipping
-    :param normalize_advantage: Whether to normalize the advantages over the whole rollout
+    :param normalize_advantage: Whether to normalize the advantages (to mean 0, standard deviation 1), and
+        over what: True or ``"rollout"`` (the specification's choice) over the whole rollout, once per update;
+        ``"minibatch"`` over each minibatch, as SB3's PPO does (with it, training is SB3's, number for number,
+        given the same random draws); False not at all
     :param ent_coef: Entropy coefficient of the loss
     :param vf_coef: Value function coefficient of the loss
     :param max_grad_norm: Maximum norm of the gradient over all trainable parameters (``None``: no clipping)
@@ -97,7 +103,7 @@ class PPO(TrustOnPolicyAlgorithm):
         gae_lambda: float = 0.95,
         clip_range: float | Schedule = 0.2,
         clip_range_vf: float | Schedule | None = None,
-        normalize_advantage: bool = True,
+        normalize_advantage: bool | str = True,
         ent_coef: float = 0.01,
         vf_coef: float = 0.5,
         max_grad_norm: float | None = 0.5,
@@ -159,7 +165,7 @@ class PPO(TrustOnPolicyAlgorithm):
         self.target_kl = target_kl
         self.desired_kl = desired_kl
         self.critic_learning_rate = critic_learning_rate
-        self._validate_common(batch_size, normalize_advantage, non_finite)
+        self._validate_common(batch_size, normalize_advantage, non_finite, advantage_scopes=ADVANTAGE_SCOPES)
         if _init_setup_model:
             self._setup_model()
 
@@ -211,9 +217,11 @@ class PPO(TrustOnPolicyAlgorithm):
         self._non_finite_steps.start_update()
         data = self.rollout_tensors()
         advantages = data.advantages
-        if self.normalize_advantage:
+        scope = self.normalize_advantage if isinstance(self.normalize_advantage, str) else None
+        if scope == "rollout" or (scope is None and self.normalize_advantage):
             # over the whole rollout, once (the specification's choice; SB3 normalizes per minibatch)
-            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+            advantages = _normalized(advantages)
+        per_minibatch = scope == "minibatch"
         n_samples = len(data)
         batches_per_epoch = -(-n_samples // self.batch_size)
         parameters = [p for p in self.policy.parameters() if p.requires_grad]
@@ -233,6 +241,8 @@ class PPO(TrustOnPolicyAlgorithm):
             for start in range(0, n_samples, self.batch_size):
                 rows = slice(start, start + self.batch_size)
                 batch, batch_advantages = shuffled.rows(rows), shuffled_advantages[rows]
+                if per_minibatch and len(batch_advantages) > 1:  # as SB3 (a minibatch of one is left as it is)
+                    batch_advantages = _normalized(batch_advantages)
                 if fast is not None and shuffled_inputs is not None:
                     step = self._plain_minibatch(
                         fast, shuffled_inputs[rows], batch, batch_advantages, clip_range, clip_range_vf
@@ -413,6 +423,11 @@ class _UpdateLog:
         )
         logger.record("train/value_loss", _segment_mean(th.cat([m.value_error for m in self.stepped]).square(), sizes))
         logger.record("train/clip_fraction", _segment_mean((th.abs(ratio - 1) > clip_range).float(), sizes))
+
+
+def _normalized(advantages: th.Tensor) -> th.Tensor:
+    """Mean 0 and standard deviation 1 (unbiased, with SB3's 1e-8 against division by zero)."""
+    return (advantages - advantages.mean()) / (advantages.std() + 1e-8)
 
 
 def _per_minibatch_mean(parts: list[th.Tensor]) -> float:
