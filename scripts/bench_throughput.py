@@ -179,17 +179,21 @@ def measure_collection(factory: ModelFactory, timesteps: int | None, rollouts: i
     return run
 
 
-def measure_raw_env(env_id: str, steps: int, seed: int) -> Measure:
-    """``env.step`` of ``gymnasium.make(env_id)`` with random actions drawn before the clock starts."""
+def measure_raw_env(env_id: str, steps: int, seed: int, *, sample_each_step: bool = False) -> Measure:
+    """``env.step`` of ``gymnasium.make(env_id)`` with random actions drawn before the clock starts, or, with
+    ``sample_each_step``, a random agent: ``env.step(env.action_space.sample())`` (the loop behind DESIGN.md's
+    "raw HalfCheetah-v5 steps at about 18,000 steps/s"; gymnasium's ``Box.sample`` costs more than the step
+    of a light environment)."""
 
     def run() -> tuple[int, float]:
         env = gym.make(env_id)
         try:
             env.reset(seed=seed)
             env.action_space.seed(seed)
-            actions = [env.action_space.sample() for _ in range(steps)]
+            actions = None if sample_each_step else [env.action_space.sample() for _ in range(steps)]
             start = time.perf_counter()
-            for action in actions:
+            for i in range(steps):
+                action = env.action_space.sample() if actions is None else actions[i]
                 _, _, terminated, truncated, _ = env.step(action)
                 if terminated or truncated:
                     env.reset()
@@ -336,6 +340,7 @@ def build_group(case: str, env_id: str, args: argparse.Namespace) -> Group:
             env_id,
             {
                 "raw": measure_raw_env(env_id, raw_steps, seed),
+                "random-agent": measure_raw_env(env_id, raw_steps, seed, sample_each_step=True),
                 "sb3": collect(sb3_ppo, 1),
                 "ours": collect(our_ppo, 1),
                 f"sb3-{n}": collect(sb3_ppo, n),
@@ -345,7 +350,13 @@ def build_group(case: str, env_id: str, args: argparse.Namespace) -> Group:
             },
             [
                 Row("collect_rollouts (PPO spec net), 1 env", "ours", "SB3 PPO collect_rollouts, 1 env", "sb3"),
-                Row("collect_rollouts, 1 env", "ours", "raw env.step, random actions", "raw"),
+                Row("collect_rollouts, 1 env", "ours", "raw env.step, random actions drawn beforehand", "raw"),
+                Row(
+                    "collect_rollouts, 1 env",
+                    "ours",
+                    "random agent: env.step(env.action_space.sample())",
+                    "random-agent",
+                ),
                 Row(
                     f"collect_rollouts, {n} envs (DummyVecEnv)",
                     f"ours-{n}",
@@ -513,7 +524,8 @@ cases:
                 sb3-trust's true default network (a shared 256-256 ReLU trunk) against the same SB3 runs.
   rollout       collect_rollouts alone (advantages included, no training) of sb3_trust.PPO and SB3's PPO
                 (ppo-spec's network, n_steps=2048) after model._setup_learn(); the raw step rate of
-                gymnasium.make(env) with random actions drawn beforehand; and both with --rollout-n-envs
+                gymnasium.make(env) with random actions drawn beforehand, and that of a random agent
+                (env.step(env.action_space.sample()), DESIGN.md's measure); and both with --rollout-n-envs
                 DummyVecEnv environments to show how collection scales.
   fvp           sb3_trust.TRPO (default 256x256 net, sb3-contrib's hyperparameters) with
                 fisher_vector_product="analytic" against "double_backprop" (both sb3-trust).
