@@ -119,6 +119,13 @@ class Choice:
 
 
 @dataclass(frozen=True)
+class FlagOrChoice:
+    """True, False or one of ``choices`` (PPO's ``normalize_advantage``)."""
+
+    choices: tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class Class:
     """A class: ``base`` or a subclass of it, or None."""
 
@@ -140,7 +147,7 @@ class Special:
     name: str
 
 
-Spec = Number | Flag | Choice | Class | Keywords | Special
+Spec = Number | Flag | Choice | FlagOrChoice | Class | Keywords | Special
 
 COMMON: dict[str, Spec] = {
     "policy": Special("policy"),
@@ -166,6 +173,7 @@ COMMON: dict[str, Spec] = {
 ARGUMENTS: dict[str, dict[str, Spec]] = {
     "ppo": {
         **COMMON,
+        "normalize_advantage": FlagOrChoice(("rollout", "minibatch")),
         "batch_size": Number(low=1, integer=True, within_rollout=True),
         "n_epochs": Number(low=1, integer=True),
         "clip_range": Number(low=0.0, low_open=True, schedule=True),
@@ -271,6 +279,8 @@ def valid_values(spec: Spec, *, n_steps: int = N_STEPS, box_actions: bool = True
         return st.one_of(st.booleans(), st.booleans().map(np.bool_))
     if isinstance(spec, Choice):
         return st.sampled_from(spec.choices)
+    if isinstance(spec, FlagOrChoice):
+        return st.one_of(valid_values(Flag()), st.sampled_from(spec.choices))
     if isinstance(spec, Class):
         return st.sampled_from([None, RolloutBuffer])
     if isinstance(spec, Keywords):
@@ -328,10 +338,11 @@ def invalid_values(spec: Spec, *, command_line: bool = False) -> st.SearchStrate
         return st.one_of(wrong).filter(lambda v: not _valid_number(spec, v))
     if isinstance(spec, Flag):
         return st.one_of(junk, st.none(), st.integers(), st.floats(allow_nan=False))
-    if isinstance(spec, Choice):
-        return st.one_of(junk, st.none(), st.integers()).filter(
-            lambda v: not (isinstance(v, str) and v in spec.choices)
+    if isinstance(spec, Choice | FlagOrChoice):
+        wrong = [junk, st.none(), st.integers()] + (
+            [st.floats(allow_nan=False)] if isinstance(spec, FlagOrChoice) else []
         )
+        return st.one_of(wrong).filter(lambda v: not (isinstance(v, str) and v in spec.choices))
     if isinstance(spec, Class):
         if command_line:
             return st.one_of(junk, st.booleans(), st.integers())

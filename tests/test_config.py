@@ -147,7 +147,7 @@ def test_entry_types_schedules_and_normalize():
         ({"n_steps": "many"}, "n_steps must be an integer, got 'many'"),
         ({"n_steps": 64.5}, "n_steps must be an integer, got 64.5"),
         ({"learning_rate": "fast"}, "learning_rate must be a number or a schedule lin_<value>, got 'fast'"),
-        ({"normalize_advantage": "yes"}, "normalize_advantage must be true or false, got 'yes'"),
+        ({"use_sde": "yes"}, "use_sde must be true or false, got 'yes'"),
         ({"policy": "CnnPolicy"}, "policy must be one of MlpPolicy, MultiInputPolicy, got 'CnnPolicy'"),
         ({"n_timesteps": 0}, "n_timesteps must be a positive integer, got 0"),
     ],
