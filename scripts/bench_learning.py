@@ -738,14 +738,14 @@ def csv_value(value: Any) -> Any:
     return value
 
 
-def finished_runs(path: Path) -> set[tuple[str, str, str, int]]:
-    """(impl, algo, env, seed) of every run with a final row in the CSV at ``path``; exits with a one-line
-    message if the file is not a CSV this script wrote."""
+def finished_runs(path: Path) -> dict[tuple[str, str, str, int], int]:
+    """(impl, algo, env, seed) -> final step count of every run with a final row in the CSV at ``path``; exits
+    with a one-line message if the file is not a CSV this script wrote."""
     with path.open(newline="") as f:
         header = next(csv.reader(f), [])
     if header != CSV_FIELDS:
         sys.exit(f"--append: {path} is not a CSV of this benchmark (its columns are not {', '.join(CSV_FIELDS)})")
-    return {(r["impl"], r["algo"], r["env"], r["seed"]) for r in read_csv(path) if r["final"]}
+    return {(r["impl"], r["algo"], r["env"], r["seed"]): r["timesteps"] for r in read_csv(path) if r["final"]}
 
 
 def train_all(args: argparse.Namespace) -> bool:
@@ -755,6 +755,15 @@ def train_all(args: argparse.Namespace) -> bool:
     args.csv.parent.mkdir(parents=True, exist_ok=True)
     if args.append and args.csv.exists():
         done_before = finished_runs(args.csv)
+        # learn() completes its last rollout, so a run of this budget ends at or a rollout past it
+        requested = {(s.algo, s.env_id) for s in specs}
+        shorter = {key: steps for key, steps in done_before.items() if key[1:3] in requested and steps < args.timesteps}
+        if shorter:
+            (impl, algo, env_id, seed), steps = next(iter(shorter.items()))
+            sys.exit(
+                f"--append: {args.csv} holds runs of fewer steps than --timesteps {args.timesteps:,} (e.g. {impl} "
+                f"{algo} {env_id} seed {seed}: {steps:,}); their tables would mix budgets: use another --csv"
+            )
         skipped = [s for s in specs if (s.impl, s.algo, s.env_id, s.seed) in done_before]
         specs = [s for s in specs if s not in skipped]
         for spec in skipped:

@@ -140,6 +140,7 @@ def test_set_training_mode_reaches_a_torchscript_submodule():
     # a scripted module keeps its training flag in C++, behind its own __setattr__
     model = PPO("MlpPolicy", "Pendulum-v1")
     scripted = th.jit.script(th.nn.Sequential(th.nn.Dropout(0.5)))
+    scripted.eval()
     model.policy.set_training_mode(True)  # the module list is cached before the new module arrives
     model.policy.set_training_mode(False)
     model.policy.add_module("scripted", scripted)
@@ -151,6 +152,19 @@ def test_set_training_mode_reaches_a_torchscript_submodule():
     assert th.equal(scripted(x), x)  # dropout off
     model.policy.set_training_mode(True)
     assert scripted.training
+
+
+def test_a_module_added_in_the_current_mode_is_switched_to_it():
+    # predict() sets evaluation mode each call; a Dropout head added after one is in training mode (a new
+    # module's default) and must be switched off, as SB3's set_training_mode (train(False) on every module) does
+    model = PPO("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(net_arch=[16]))
+    obs = np.zeros(3, dtype=np.float32)
+    model.predict(obs, deterministic=True)
+    dropout = th.nn.Dropout(0.5)
+    model.policy.action_net = th.nn.Sequential(dropout, th.nn.Linear(16, 1))
+    actions = {model.predict(obs, deterministic=True)[0].item() for _ in range(20)}
+    assert not dropout.training
+    assert len(actions) == 1
 
 
 def test_fast_paths_follow_modules_replaced_or_frozen_after_construction():

@@ -292,28 +292,32 @@ def test_update_equals_sb3_ppo_on_the_same_rollout(monkeypatch, closed_form: boo
         th.testing.assert_close(param, by_name[name], rtol=1e-4, atol=1e-6, msg=name)
 
 
-@pytest.mark.parametrize(("ours_normalization", "sb3_normalization"), [("minibatch", True), (False, False)])
+@pytest.mark.parametrize(
+    ("ours_normalization", "sb3_normalization", "n_envs"),
+    [("minibatch", True, 1), (False, False, 1), ("minibatch", True, 2)],
+)
 def test_training_equals_sb3_ppo_given_the_same_noise_and_minibatches(
-    replayed_randomness, ours_normalization, sb3_normalization
+    replayed_randomness, ours_normalization, sb3_normalization, n_envs
 ):
     # End to end: rollout collection (the NumPy actor, the lean VecEnv, time-limit bootstrapping on
     # Pendulum-v1's 200-step episodes), GAE and the closed-form updates give SB3's PPO's parameters when both
     # draw the same action noise and minibatch orders, from the same weights, with the advantages normalized
-    # per minibatch on both sides (normalize_advantage="minibatch" here, True in SB3) or not at all. Two
-    # rollouts and two updates (8 Adam steps) each.
+    # per minibatch on both sides (normalize_advantage="minibatch" here, True in SB3) or not at all, with one
+    # environment or two in a DummyVecEnv. Two rollouts of 256 steps and two updates (8 Adam steps) each.
     from stable_baselines3 import PPO as SB3PPO
 
     net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
-    args = dict(n_steps=256, batch_size=128, n_epochs=2, ent_coef=0.01, seed=0, policy_kwargs=net)
+    args = dict(n_steps=256 // n_envs, batch_size=128, n_epochs=2, ent_coef=0.01, seed=0, policy_kwargs=net)
     rng = np.random.default_rng(0)
-    noise = rng.standard_normal((512, 1, 1))  # every action's standard normal draw, step by step
+    noise = rng.standard_normal((512 // n_envs, n_envs, 1))  # every action's standard normal draw, step by step
     orders = [rng.permutation(256) for _ in range(4)]  # every epoch's minibatch order
     initial = SB3PPO("MlpPolicy", "Pendulum-v1", **args).policy.state_dict()
     initial["value_net.bias"].fill_(50.0)  # values far from 0: bootstrapping truncated episodes matters
 
     def trained(algo: type, normalize_advantage: bool | str) -> dict[str, th.Tensor]:
-        with replayed_randomness(noise, orders):
-            model = algo("MlpPolicy", "Pendulum-v1", normalize_advantage=normalize_advantage, **args)
+        with replayed_randomness(noise, orders, n_envs):
+            env = make_vec_env("Pendulum-v1", n_envs=n_envs)
+            model = algo("MlpPolicy", env, normalize_advantage=normalize_advantage, **args)
             model.policy.load_state_dict(initial)
             model.learn(512)
         return {name: p.detach().clone() for name, p in model.policy.named_parameters()}
@@ -322,3 +326,22 @@ def test_training_equals_sb3_ppo_given_the_same_noise_and_minibatches(
     for name, param in ours.items():
         assert not th.equal(param, initial[name]), name  # trained
         th.testing.assert_close(param, reference[name], rtol=1e-5, atol=5e-7, msg=name)  # here: within 1e-7
+
+
+def test_an_sb3_zip_keeps_sb3s_per_minibatch_normalization(tmp_path):
+    # SB3's normalize_advantage=True normalizes each minibatch; sb3-trust's True the whole rollout. A zip saved
+    # by SB3's PPO is loaded with SB3's meaning, unless the caller says otherwise; sb3-trust's own zips keep theirs.
+    from stable_baselines3 import PPO as SB3PPO
+
+    SB3PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32).save(tmp_path / "sb3.zip")
+    assert PPO.load(tmp_path / "sb3.zip").normalize_advantage == "minibatch"
+    assert PPO.load(tmp_path / "sb3.zip", normalize_advantage=True).normalize_advantage is True
+    PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32).save(tmp_path / "ours.zip")
+    assert PPO.load(tmp_path / "ours.zip").normalize_advantage is True
+
+
+def test_a_normalize_advantage_set_after_construction_is_checked_when_training():
+    model = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32)
+    model.normalize_advantage = "Minibatch"
+    with pytest.raises(ValueError, match=r"^normalize_advantage must be one of True, False, 'rollout', 'minibatch'"):
+        model.learn(64)

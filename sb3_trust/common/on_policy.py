@@ -186,18 +186,12 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         return OnPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
 
     def _validate_common(
-        self,
-        batch_size: Any,
-        normalize_advantage: Any,
-        non_finite: Any = "raise",
-        *,
-        minibatches: bool = True,
-        advantage_scopes: tuple[str, ...] = (),
+        self, batch_size: Any, normalize_advantage: Any, non_finite: Any = "raise", *, minibatches: bool = True
     ) -> None:
         """Checks shared by all three algorithms; run in ``__init__`` before any environment step.
 
+        :param normalize_advantage: whether advantages are normalized (PPO passes this for its scopes)
         :param minibatches: whether the algorithm takes ``batch_size`` (A2C does not)
-        :param advantage_scopes: the strings ``normalize_advantage`` may be besides True and False (PPO's scopes)
         """
         check_choice("non_finite", non_finite, NON_FINITE_CHOICES)
         self.non_finite = non_finite
@@ -207,12 +201,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         check_number("gamma", self.gamma, low=0.0, high=1.0)
         check_number("gae_lambda", self.gae_lambda, low=0.0, high=1.0)
         check_number("learning_rate", self.learning_rate, low=0.0, low_open=True, schedule=True)
-        named_scope = isinstance(normalize_advantage, str) and normalize_advantage in advantage_scopes
-        if advantage_scopes and not (named_scope or isinstance(normalize_advantage, bool | np.bool_)):
-            allowed = ", ".join(["True", "False", *map(repr, advantage_scopes)])
-            raise ValueError(f"normalize_advantage must be one of {allowed}, got {normalize_advantage!r}")
-        if not advantage_scopes:
-            check_bool("normalize_advantage", normalize_advantage)
+        check_bool("normalize_advantage", normalize_advantage)
         check_number("sde_sample_freq", self.sde_sample_freq, low=-1, integer=True)
         check_number("stats_window_size", self._stats_window_size, low=1, high=sys.maxsize, integer=True)
         # python_number: SB3 passes the seed to random.seed, which takes no NumPy integers

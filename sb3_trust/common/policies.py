@@ -294,17 +294,19 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         return data
 
     def set_training_mode(self, mode: bool) -> None:
-        # SB3 switches modes twice per update (collection, training); walking every submodule costs ~0.4 ms
-        # per switch, a quarter of an A2C update. Skip the walk when the mode is already set.
+        # SB3 switches modes twice per update (collection, training) and predict() sets one every call; walking
+        # every submodule costs ~0.4 ms per switch, a quarter of an A2C update. Skip the walk when the mode is
+        # already set and no module was added or replaced.
         # Switching walks every submodule through nn.Module.train's recursion; the module list is collected
         # once (again when a module is replaced: structure_key) and the flags set directly (same result as
         # train(mode)), in each module's __dict__, where nn.Module keeps ``training`` (its __setattr__ costs
         # ~5 us a call)
-        if self.training != mode:
-            key = structure_key(self)
-            cached = self.__dict__.get("_all_modules")
-            if cached is None or not same_structure(key, cached[0]):
-                cached = self.__dict__["_all_modules"] = (key, list(self.modules()))
+        key = structure_key(self)  # a module added since the last switch must be switched too
+        cached: tuple[list[Any], list[nn.Module]] | None = self.__dict__.get("_all_modules")
+        changed = cached is None or not same_structure(key, cached[0])
+        if cached is None or changed:
+            cached = self.__dict__["_all_modules"] = (key, list(self.modules()))
+        if self.training != mode or changed:
             for module in cached[1]:
                 if type(module).__setattr__ is nn.Module.__setattr__:
                     module.__dict__["training"] = mode

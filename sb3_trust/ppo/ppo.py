@@ -6,6 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
+import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
@@ -16,6 +17,7 @@ from torch.nn import functional as F
 
 from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
+from sb3_trust.common.policies import TrustActorCriticPolicy
 from sb3_trust.common.validation import check_number
 from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
 
@@ -165,7 +167,8 @@ class PPO(TrustOnPolicyAlgorithm):
         self.target_kl = target_kl
         self.desired_kl = desired_kl
         self.critic_learning_rate = critic_learning_rate
-        self._validate_common(batch_size, normalize_advantage, non_finite, advantage_scopes=ADVANTAGE_SCOPES)
+        normalized = advantage_scope(normalize_advantage) is not None  # raises for a value it does not know
+        self._validate_common(batch_size, normalized, non_finite)
         if _init_setup_model:
             self._setup_model()
 
@@ -217,8 +220,8 @@ class PPO(TrustOnPolicyAlgorithm):
         self._non_finite_steps.start_update()
         data = self.rollout_tensors()
         advantages = data.advantages
-        scope = self.normalize_advantage if isinstance(self.normalize_advantage, str) else None
-        if scope == "rollout" or (scope is None and self.normalize_advantage):
+        scope = advantage_scope(self.normalize_advantage)
+        if scope == "rollout":
             # over the whole rollout, once (the specification's choice; SB3 normalizes per minibatch)
             advantages = _normalized(advantages)
         per_minibatch = scope == "minibatch"
@@ -360,6 +363,16 @@ class PPO(TrustOnPolicyAlgorithm):
         self.adaptive_learning_rate = lr
         self._set_learning_rates(lr)
 
+    @classmethod
+    def load(cls: type[SelfPPO], path: Any, env: GymEnv | None = None, *args: Any, **kwargs: Any) -> SelfPPO:
+        """:meth:`TrustOnPolicyAlgorithm.load`; a zip saved by SB3's PPO keeps SB3's meaning of
+        ``normalize_advantage=True``, per minibatch (``"minibatch"``), unless ``normalize_advantage`` is passed."""
+        model = super().load(path, env, *args, **kwargs)
+        saved_by_sb3 = not isinstance(model.policy, TrustActorCriticPolicy)
+        if saved_by_sb3 and "normalize_advantage" not in kwargs and model.normalize_advantage is True:
+            model.normalize_advantage = "minibatch"
+        return model
+
     def learn(
         self: SelfPPO,
         total_timesteps: int,
@@ -423,6 +436,19 @@ class _UpdateLog:
         )
         logger.record("train/value_loss", _segment_mean(th.cat([m.value_error for m in self.stepped]).square(), sizes))
         logger.record("train/clip_fraction", _segment_mean((th.abs(ratio - 1) > clip_range).float(), sizes))
+
+
+def advantage_scope(normalize_advantage: Any) -> str | None:
+    """``"rollout"``, ``"minibatch"`` or None (no normalization) for a value of PPO's ``normalize_advantage``.
+
+    :raises ValueError: for anything else (a value set after construction or read from a zip)
+    """
+    if isinstance(normalize_advantage, str) and normalize_advantage in ADVANTAGE_SCOPES:
+        return normalize_advantage
+    if isinstance(normalize_advantage, bool | np.bool_):
+        return "rollout" if normalize_advantage else None
+    allowed = ", ".join(["True", "False", *map(repr, ADVANTAGE_SCOPES)])
+    raise ValueError(f"normalize_advantage must be one of {allowed}, got {normalize_advantage!r}")
 
 
 def _normalized(advantages: th.Tensor) -> th.Tensor:
