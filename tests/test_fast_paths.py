@@ -403,3 +403,33 @@ def test_adam_step_calls_registered_hooks_through_adam_step():
     assert seen[-1] == 0
     local.remove()
     assert optim._direct_step(optimizer)
+
+
+class _MatrixActionEnv(gym.Env):
+    """Actions are 2x3 matrices in [-1, 1]; the reward is minus their squared norm. Checks what it receives."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (2, 3), np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        self.t = 0
+        return self.np_random.uniform(-1, 1, 4).astype(np.float32), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        assert action.shape == (2, 3), action.shape
+        assert np.all(np.abs(action) <= 1.0)  # clipped to the bounds
+        self.t += 1
+        obs = self.np_random.uniform(-1, 1, 4).astype(np.float32)
+        return obs, -float(np.square(action).sum()), False, self.t >= 20, {}
+
+
+@pytest.mark.parametrize("algo", [PPO, TRPO, A2C])
+def test_box_actions_of_several_dimensions_reach_the_env_in_their_shape(algo):
+    # the NumPy actor samples them flat, (n_envs, 6); SB3 hands the env (2, 3), as must sb3-trust
+    kwargs = {} if algo is A2C else {"batch_size": 32}
+    model = algo("MlpPolicy", _MatrixActionEnv(), n_steps=64, seed=0, policy_kwargs=dict(net_arch=[16]), **kwargs)
+    model.learn(128)
+    assert model.rollout_buffer.actions.shape == (64, 1, 6)  # stored flat, as SB3's buffer does
+    action, _ = model.predict(np.zeros(4, dtype=np.float32), deterministic=True)
+    assert action.shape == (2, 3)

@@ -274,12 +274,14 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         sample_actions = _action_sampler(policy, self.device, n_rollout_steps, env.num_envs)
         is_box = isinstance(self.action_space, spaces.Box)
         low = high = np.zeros(0)
+        # the samplers return Gaussian actions flat, (n_envs, d); a Box of several dimensions gets them in its shape
+        action_rows: tuple[int, ...] = (env.num_envs, *(self.action_space.shape or ()))
+        reshape_actions = is_box and len(action_rows) > 2
         if is_box:
             # the bounds as full (n_envs, ...) arrays: np.minimum/np.maximum on equal shapes take a third of
             # the time they take broadcasting (n_envs, d) against (d,), and a third of np.clip's
-            rows = (env.num_envs, *self.action_space.shape)  # type: ignore[misc]
-            low = np.ascontiguousarray(np.broadcast_to(self.action_space.low, rows))  # type: ignore[attr-defined]
-            high = np.ascontiguousarray(np.broadcast_to(self.action_space.high, rows))  # type: ignore[attr-defined]
+            low = np.ascontiguousarray(np.broadcast_to(self.action_space.low, action_rows))  # type: ignore[attr-defined]
+            high = np.ascontiguousarray(np.broadcast_to(self.action_space.high, action_rows))  # type: ignore[attr-defined]
         truncated_final_obs: list[tuple[int, int, Any]] = []
         # transitions left out of training (non_finite="skip"): rows (step, env)
         skipped = np.zeros((n_rollout_steps, env.num_envs), dtype=bool)
@@ -296,6 +298,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 policy.reset_noise(env.num_envs)
 
             actions = sample_actions(self._last_obs)
+            if reshape_actions:
+                actions = actions.reshape(action_rows)
             clipped_actions = actions
             if is_box:
                 clipped_actions = (
