@@ -11,12 +11,25 @@ import pytest
 import torch as th
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 
+from sb3_trust.common.policies import structure_key
+
 th.set_num_threads(1)
 
 
 @pytest.fixture(autouse=True)
 def _seed() -> None:
     th.manual_seed(0)
+
+
+@pytest.fixture
+def autograd_only() -> Callable[[Any], None]:
+    """``autograd_only(model)``: ``model`` trains through autograd from now on, not the closed-form passes (its
+    cache of them says there are none, for its current policy structure)."""
+
+    def force(model: Any) -> None:
+        model._plain_net = (model.policy, None, structure_key(model.policy))
+
+    return force
 
 
 @pytest.fixture

@@ -11,7 +11,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 from torch import nn
 
 from sb3_trust import A2C
-from sb3_trust.common.policies import SharedMlpExtractor, structure_key
+from sb3_trust.common.policies import SharedMlpExtractor
 
 
 def test_defaults_equal_the_specification():
@@ -102,7 +102,7 @@ def test_parallel_workers_in_subprocesses():
 
 
 @pytest.mark.parametrize("closed_form", [True, False])
-def test_updates_equal_sb3_a2c_on_the_same_rollouts(closed_form: bool):
+def test_updates_equal_sb3_a2c_on_the_same_rollouts(autograd_only, closed_form: bool):
     # Given SB3's network, optimizer (RMSprop with SB3's settings; the specification's default is Adam) and
     # hyperparameters, sb3-trust's A2C updates equal SB3's on the same weights and rollouts, through the
     # closed-form gradients and through autograd. Several updates: RMSprop's first step is about
@@ -118,11 +118,7 @@ def test_updates_equal_sb3_a2c_on_the_same_rollouts(closed_form: bool):
     assert reference.policy.optimizer.defaults == ours.policy.optimizer.defaults
     ours.policy.load_state_dict(reference.policy.state_dict())
     if not closed_form:
-        ours._plain_net = (
-            ours.policy,
-            None,
-            structure_key(ours.policy),
-        )  # cached: no closed form (autograd)
+        autograd_only(ours)
     assert (ours.plain_actor_critic() is not None) == closed_form
     reference_train, reference.train = reference.train, lambda: None
     before = {name: p.detach().clone() for name, p in ours.policy.named_parameters()}

@@ -21,7 +21,6 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_trust import A2C, PPO, TRPO
-from sb3_trust.common.policies import structure_key
 from sb3_trust.common.vec_env import LeanDummyVecEnv
 
 
@@ -128,16 +127,12 @@ def test_a2c_closed_form_gradients_equal_autograd(net_arch: dict[str, list[int]]
     assert total.item() == pytest.approx(loss.item(), rel=1e-5)
 
 
-def test_trpo_closed_form_critic_regression_equals_autograd():
+def test_trpo_closed_form_critic_regression_equals_autograd(autograd_only):
     def critic_after_regression(fast: bool) -> list[th.Tensor]:
         model = TRPO("MlpPolicy", "Pendulum-v1", seed=3, n_steps=256, batch_size=64, n_critic_updates=3)
         model.learn(256)
         if not fast:
-            model._plain_net = (
-                model.policy,
-                None,
-                structure_key(model.policy),
-            )  # cached: no closed form (autograd)
+            autograd_only(model)
         th.manual_seed(0)  # the same minibatch permutations on both sides
         model._update_critic(model.rollout_tensors())
         return [p.detach().clone() for p in model.critic_params]

@@ -12,7 +12,6 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from torch import nn
 
 from sb3_trust import PPO
-from sb3_trust.common.policies import structure_key
 from sb3_trust.ppo.ppo import clip_fraction, clipped_surrogate_loss, value_function_loss
 
 SMALL = dict(n_steps=128, batch_size=32, n_epochs=2, policy_kwargs=dict(net_arch=dict(pi=[32], vf=[32])))
@@ -250,7 +249,7 @@ def test_logged_means_are_means_over_minibatches_of_minibatch_means():
 
 
 @pytest.mark.parametrize("closed_form", [True, False])
-def test_update_equals_sb3_ppo_on_the_same_rollout(monkeypatch, closed_form: bool):
+def test_update_equals_sb3_ppo_on_the_same_rollout(monkeypatch, autograd_only, closed_form: bool):
     # With advantage normalization off (its scope is the one documented difference: the specification
     # normalizes over the rollout, SB3 per minibatch), one update of sb3-trust's PPO equals one of SB3's PPO
     # on the same weights, rollout and minibatches, through the closed-form gradients and through autograd:
@@ -263,11 +262,7 @@ def test_update_equals_sb3_ppo_on_the_same_rollout(monkeypatch, closed_form: boo
     ours = PPO("MlpPolicy", "HalfCheetah-v5", policy_kwargs=net, **args)
     ours.policy.load_state_dict(reference.policy.state_dict())
     if not closed_form:
-        ours._plain_net = (
-            ours.policy,
-            None,
-            structure_key(ours.policy),
-        )  # cached: no closed form (autograd)
+        autograd_only(ours)
     assert (ours.plain_actor_critic() is not None) == closed_form
     reference_train, reference.train = reference.train, lambda: None
     reference.learn(256)  # one rollout, collected by SB3, not trained on yet
