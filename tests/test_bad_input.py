@@ -174,7 +174,7 @@ ARGUMENTS: dict[str, dict[str, Spec]] = {
     "ppo": {
         **COMMON,
         "normalize_advantage": FlagOrChoice(("rollout", "minibatch")),
-        "batch_size": Number(low=1, integer=True, within_rollout=True),
+        "batch_size": Number(low=1, integer=True, valid_high=4 * N_STEPS),  # beyond the rollout: SB3's warning
         "n_epochs": Number(low=1, integer=True),
         "clip_range": Number(low=0.0, low_open=True, schedule=True),
         "clip_range_vf": Number(low=0.0, low_open=True, optional=True, schedule=True),
@@ -187,7 +187,7 @@ ARGUMENTS: dict[str, dict[str, Spec]] = {
     },
     "trpo": {
         **COMMON,
-        "batch_size": Number(low=1, integer=True, within_rollout=True),
+        "batch_size": Number(low=1, integer=True, valid_high=4 * N_STEPS),  # beyond the rollout: SB3's warning
         "cg_max_steps": Number(low=1, integer=True),
         "cg_damping": Number(low=0.0),
         "line_search_shrinking_factor": Number(low=0.0, high=1.0, low_open=True, high_open=True),

@@ -278,8 +278,8 @@ MORE_BAD_INPUTS = {
         "unknown_key.yml entry CartPole-v1: unknown hyperparameter 'lr' for PPO; valid:",
     ),
     "rejected by the constructor": (
-        [*TRAIN, "-p", "n_steps=32", "batch_size=64"],
-        "invalid hyperparameters for ppo: batch_size must be at most n_steps * n_envs = 32 * 1 = 32, got 64",
+        [*TRAIN, "-p", "n_steps=32", "clip_range=-0.2"],
+        "invalid hyperparameters for ppo: clip_range must be a number in (0, inf) or a schedule, got -0.2",
     ),
     "unknown policy argument": (
         [*TRAIN, "-p", "policy_kwargs=dict(net_arch=[8], widths=3)"],

@@ -148,7 +148,7 @@ def test_entry_types_schedules_and_normalize():
         ({"n_steps": 64.5}, "n_steps must be an integer, got 64.5"),
         ({"learning_rate": "fast"}, "learning_rate must be a number or a schedule lin_<value>, got 'fast'"),
         ({"use_sde": "yes"}, "use_sde must be true or false, got 'yes'"),
-        ({"policy": "CnnPolicy"}, "policy must be one of MlpPolicy, MultiInputPolicy, got 'CnnPolicy'"),
+        ({"policy": "LstmPolicy"}, "policy must be one of MlpPolicy, CnnPolicy, MultiInputPolicy, got 'LstmPolicy'"),
         ({"n_timesteps": 0}, "n_timesteps must be a positive integer, got 0"),
     ],
 )

@@ -145,7 +145,7 @@ def test_trpo_closed_form_critic_regression_equals_autograd(autograd_only):
 def test_structures_without_closed_form_train_through_autograd():
     assert PPO("MlpPolicy", "CartPole-v1").plain_actor_critic() is None  # categorical
     assert PPO("MlpPolicy", "Pendulum-v1", use_sde=True).plain_actor_critic() is None
-    assert A2C("MultiInputPolicy", "FetchReach-v4").plain_actor_critic() is None  # Dict observations
+    assert A2C("MultiInputPolicy", "FetchReach-v4").plain_actor_critic() is not None  # a Dict of flat Box entries
     silu = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32, policy_kwargs={"activation_fn": th.nn.SiLU})
     assert silu.plain_actor_critic() is None
     before = [p.detach().clone() for p in silu.policy.parameters()]

@@ -11,7 +11,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 
 from sb3_trust import A2C, PPO, TRPO
 from sb3_trust.common.normalization import RunningMeanStd
-from sb3_trust.common.policies import TrustActorCriticPolicy
+from sb3_trust.common.policies import MultiInputTrustActorCriticPolicy, TrustActorCriticPolicy
 
 BOX = spaces.Box(-2.0, 2.0, (4,), np.float32)
 
@@ -130,7 +130,10 @@ def test_numpy_actor_computes_the_torch_actor_mean(algo):
 def test_numpy_actor_declines_structures_it_does_not_cover():
     assert PPO("MlpPolicy", "CartPole-v1").policy.numpy_actor() is None  # categorical
     assert PPO("MlpPolicy", "Pendulum-v1", use_sde=True).policy.numpy_actor() is None
-    assert PPO("MultiInputPolicy", "FetchReach-v4").policy.numpy_actor() is None  # Dict observations
+    assert PPO("MultiInputPolicy", "FetchReach-v4").policy.numpy_actor() is not None  # a Dict of flat Box entries
+    image = spaces.Dict({"vec": spaces.Box(-1, 1, (3,)), "img": spaces.Box(0, 255, (1, 36, 36), dtype=np.uint8)})
+    with_image = MultiInputTrustActorCriticPolicy(image, spaces.Box(-1, 1, (2,)), lambda _: 3e-4)
+    assert with_image.numpy_actor() is None  # its image entry goes through SB3's NatureCNN
     silu = PPO("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(activation_fn=th.nn.SiLU))
     assert silu.policy.numpy_actor() is None
     silu.learn(64)  # and the torch path takes over

@@ -184,7 +184,6 @@ def test_logs_every_documented_key():
         (dict(n_epochs=0), "n_epochs must be an integer in [1, inf)"),
         (dict(clip_range=0.0), "clip_range must be a number in (0, inf)"),
         (dict(batch_size=0), "batch_size"),
-        (dict(batch_size=5000), "batch_size must be at most n_steps * n_envs"),
         (dict(target_kl=-0.1), "target_kl"),
         (dict(max_grad_norm=0.0), "max_grad_norm"),
         (dict(gae_lambda=1.2), "gae_lambda must be a number in [0, 1]"),
@@ -237,13 +236,15 @@ def test_logged_means_are_means_over_minibatches_of_minibatch_means():
     second = minibatch([1.1], [4.0], [2.0], 3.0)
     log.evaluated += [first, second]
     log.stepped += [first, second]
-    log.record(logger, clip_range=0.2)
+    log.record(logger, clip_range=0.2, ent_coef=0.01, vf_coef=0.5)
     v = logger.values
     # policy: first -mean(min(1*1, 1*1), min(1.5*2, 1.2*2), min(0.5*-1, 0.8*-1)) = -(1 + 2.4 - 0.8) / 3; second -4.4
     assert v["train/policy_gradient_loss"] == pytest.approx((-(1 + 2.4 - 0.8) / 3 - 4.4) / 2, rel=1e-6)
     assert v["train/value_loss"] == pytest.approx(((1 + 4 + 9) / 3 + 4) / 2, rel=1e-6)
     assert v["train/clip_fraction"] == pytest.approx((2 / 3 + 0) / 2, rel=1e-6)
     assert v["train/entropy_loss"] == pytest.approx(-2.0)
+    # SB3's train/loss is the last minibatch's: -4.4 + 0.01 * -3 + 0.5 * 2^2 = -2.43
+    assert v["train/loss"] == pytest.approx(-4.4 - 0.03 + 2.0, rel=1e-6)
     kl_first = np.mean([r - 1 - np.log(r) for r in (1.0, 1.5, 0.5)])
     assert v["train/approx_kl"] == pytest.approx((kl_first + (0.1 - np.log(1.1))) / 2, rel=1e-5)
 

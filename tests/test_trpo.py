@@ -243,7 +243,6 @@ def test_is_an_sb3_on_policy_algorithm():
         (dict(sub_sampling_factor=0), "sub_sampling_factor"),
         (dict(fisher_vector_product="exact"), "fisher_vector_product must be one of 'analytic', 'double_backprop'"),
         (dict(kl_action_reduction="max"), "kl_action_reduction must be one of 'mean', 'sum'"),
-        (dict(batch_size=4096), "batch_size must be at most n_steps * n_envs = 2048 * 1 = 2048, got 4096"),
         (dict(gamma=1.5), "gamma must be a number in [0, 1]"),
         (dict(learning_rate=float("nan")), "learning_rate"),
         (dict(n_steps=0), "n_steps"),

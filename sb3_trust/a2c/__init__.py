@@ -1,4 +1,4 @@
 from sb3_trust.a2c.a2c import A2C
-from sb3_trust.a2c.policies import MlpPolicy, MultiInputPolicy
+from sb3_trust.a2c.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 
-__all__ = ["A2C", "MlpPolicy", "MultiInputPolicy"]
+__all__ = ["A2C", "CnnPolicy", "MlpPolicy", "MultiInputPolicy"]

@@ -12,7 +12,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
-from sb3_trust.a2c.policies import MlpPolicy, MultiInputPolicy
+from sb3_trust.a2c.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm
 from sb3_trust.common.validation import check_number
@@ -68,6 +68,7 @@ class A2C(TrustOnPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
         "MultiInputPolicy": MultiInputPolicy,
     }
 
@@ -172,7 +173,7 @@ class A2C(TrustOnPolicyAlgorithm):
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """The losses of :meth:`train` and their gradients (written to ``.grad``) in closed form, no autograd."""
         with th.no_grad():
-            fwd = net.forward(net.inputs(data.observations))  # type: ignore[arg-type]
+            fwd = net.forward(net.inputs(data.observations))
             log_std = self.policy.log_std
             log_prob = GaussianLogProb(data.actions, fwd.mean, log_std)
             policy_loss = -(advantages * log_prob.value).mean()

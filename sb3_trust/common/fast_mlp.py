@@ -8,7 +8,7 @@ gradients are a handful of matrix products, so :class:`PlainActorCritic` compute
 numbers as autograd to float rounding (tests compare both on fixed data), written into each parameter's
 ``.grad`` so that gradient clipping and the optimizer run unchanged.
 
-Everything else (categorical or gSDE actors, Dict observations, other activations, custom extractors) returns
+Everything else (categorical or gSDE actors, images, other activations, custom extractors or methods) returns
 None from :meth:`PlainActorCritic.build` and trains through autograd.
 """
 
@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.torch_layers import FlattenExtractor
+from stable_baselines3.common.torch_layers import MlpExtractor
 from torch import nn
 from torch.nn import functional as F
 
 from sb3_trust.common.distributions import LOG_SQRT_2PI, gaussian_entropy_value
-from sb3_trust.common.policies import SharedMlpExtractor, TrustActorCriticPolicy
+from sb3_trust.common.policies import SharedMlpExtractor, TrustActorCriticPolicy, flattens_only
 
 _ACTIVATIONS = {nn.Tanh: "tanh", nn.ReLU: "relu"}
 
@@ -45,7 +45,7 @@ class PlainMLP:
         modules = [] if trunk is None else list(trunk)
         layers: list[_Layer] = []
         for module in modules:
-            if isinstance(module, nn.Linear):
+            if type(module) is nn.Linear:
                 layers.append(_Layer(module, None))
             elif type(module) in _ACTIVATIONS and layers and layers[-1].activation is None:
                 layers[-1].activation = _ACTIVATIONS[type(module)]
@@ -122,10 +122,15 @@ class PlainActorCritic:
 
     @classmethod
     def build(cls, policy: ActorCriticPolicy) -> PlainActorCritic | None:
+        # plain_gaussian_trunk: the policy's own behaviour, the actor's plain structure (exact classes)
         if not isinstance(policy, TrustActorCriticPolicy) or policy.plain_gaussian_trunk() is None:
             return None
-        if not isinstance(policy.vf_features_extractor, FlattenExtractor) or not isinstance(
-            policy.value_net, nn.Linear
+        if policy.vf_features_extractor is not policy.pi_features_extractor and not flattens_only(
+            policy.vf_features_extractor, policy.observation_space
+        ):
+            return None
+        if type(policy.value_net) is not nn.Linear or (
+            type(policy.mlp_extractor) is MlpExtractor and type(policy.mlp_extractor.value_net) is not nn.Sequential
         ):
             return None
         extractor = policy.mlp_extractor
@@ -151,11 +156,10 @@ class PlainActorCritic:
             return None
         return cls(policy, actor, critic, trunk)
 
-    def inputs(self, obs: th.Tensor) -> th.Tensor:
-        """The network input for raw observations: in-model normalization (fixed during training), flattened."""
-        normalized = self.policy.normalize_obs(obs)
-        assert isinstance(normalized, th.Tensor)
-        return normalized.float().reshape(len(normalized), -1)
+    def inputs(self, obs: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        """The network input for raw observations (:meth:`TrustActorCriticPolicy.plain_inputs`): in-model
+        normalization (fixed during training), flattened, a Dict's entries concatenated."""
+        return self.policy.plain_inputs(obs)
 
     def forward(self, x: th.Tensor, *, actor: bool = True) -> Pass:
         """Mean and values for inputs ``x`` (from :meth:`inputs`); ``actor=False`` skips the actor."""

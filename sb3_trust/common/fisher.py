@@ -132,7 +132,7 @@ def _mlp_jacobian_vector_product(
     """``J v`` written out for the plain MLP Gaussian actor (``plain_gaussian_trunk``): tangents pushed
     through each layer by hand, ``dz = dh W^T + h dW^T + db`` then the activation's derivative, on activations
     computed once. Same numbers as ``torch.func.jvp`` without its per-call cost. None for other policies."""
-    if not isinstance(policy, TrustActorCriticPolicy) or not isinstance(obs, th.Tensor):
+    if not isinstance(policy, TrustActorCriticPolicy):
         return None
     trunk = policy.plain_gaussian_trunk()
     if trunk is None:
@@ -144,9 +144,7 @@ def _mlp_jacobian_vector_product(
     position = {id(p): i for i, p in enumerate(actor_params)}
 
     with th.no_grad():  # inputs of every linear layer and the derivative of the activation after it
-        observations = policy.normalize_obs(obs)
-        assert isinstance(observations, th.Tensor)  # a flat Box (plain_gaussian_trunk)
-        h = th.flatten(observations.to(policy.log_std.dtype), start_dim=1)
+        h = policy.plain_inputs(obs, policy.log_std.dtype)
         inputs: list[th.Tensor] = []
         derivatives: list[th.Tensor | None] = []
         modules = list(trunk)

@@ -12,6 +12,8 @@ import torch as th
 from gymnasium import spaces
 from torch import nn
 
+from sb3_trust.common.validation import ArgumentError
+
 
 class RunningMeanStd(nn.Module):
     """Mean and variance of a stream of arrays, merged batch by batch (Chan et al., 1979).
@@ -98,7 +100,7 @@ class ObservationNormalizer(nn.Module):
         elif _normalizable(observation_space):
             self.stats = nn.ModuleDict({"obs": RunningMeanStd(observation_space.shape)})  # type: ignore[arg-type]
         else:
-            raise ValueError(
+            raise ArgumentError(
                 f"normalize_observations needs a float Box or a Dict with float Box entries, got {observation_space}"
             )
 

@@ -23,6 +23,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictRolloutBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback, ConvertCallback
+from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
@@ -46,10 +47,17 @@ from sb3_trust.common.non_finite import (
     non_finite_entries,
 )
 from sb3_trust.common.optim import adam_step
-from sb3_trust.common.policies import TrustActorCriticPolicy, same_structure, structure_key
+from sb3_trust.common.policies import (
+    GaussianRolloutNoise,
+    TrustActorCriticPolicy,
+    own_behaviour,
+    same_structure,
+    structure_key,
+)
 from sb3_trust.common.validation import (
     MAX_SEED,
     ROLLOUT_BUFFER_ARGUMENTS,
+    ArgumentError,
     check_base_arguments,
     check_bool,
     check_choice,
@@ -58,11 +66,14 @@ from sb3_trust.common.validation import (
     check_number,
     check_policy,
     check_rollout_size,
+    warn_truncated_minibatch,
 )
 from sb3_trust.common.vec_env import LeanDummyVecEnv, vec_env_stepper
 
-# rows per batched forward pass at the end of a rollout (bounds memory for large n_steps * n_envs)
+# rows per batched forward pass at the end of a rollout, and bytes of float32 input (bound memory for large
+# n_steps * n_envs and for images)
 _EVAL_CHUNK = 8192
+_EVAL_BYTES = 64 * 2**20
 
 TensorObs = th.Tensor | dict[str, th.Tensor]
 SelfTrustOnPolicyAlgorithm = TypeVar("SelfTrustOnPolicyAlgorithm", bound="TrustOnPolicyAlgorithm")
@@ -100,26 +111,46 @@ def _flat_obs(observations: np.ndarray | dict[str, np.ndarray], device: th.devic
     return th.as_tensor(observations.reshape(-1, *observations.shape[2:]), device=device)
 
 
-def _rows_to_evaluate(
-    rollout_obs: np.ndarray | dict[str, np.ndarray], last_obs: Any, final_obs: list[Any]
-) -> np.ndarray | dict[str, np.ndarray]:
-    """The rollout's observations flattened to rows, then ``last_obs`` (one row per env), then ``final_obs``."""
-
-    def rows(rollout: np.ndarray, last: np.ndarray, finals: list[np.ndarray]) -> np.ndarray:
-        shape = rollout.shape[2:]
-        parts = [rollout.reshape(-1, *shape), np.reshape(last, (-1, *shape))]
-        parts += [np.reshape(f, (1, *shape)) for f in finals]
-        return np.concatenate(parts).astype(rollout.dtype, copy=False)
-
-    if isinstance(rollout_obs, dict):
-        return {k: rows(v, last_obs[k], [f[k] for f in final_obs]) for k, v in rollout_obs.items()}
-    return rows(rollout_obs, last_obs, final_obs)
+def _observation_rows(obs: np.ndarray | dict[str, np.ndarray]) -> int:
+    return len(next(iter(obs.values()))) if isinstance(obs, dict) else len(obs)
 
 
-def _flat_obs_rows(obs: np.ndarray | dict[str, np.ndarray], start: int, stop: int, device: th.device) -> TensorObs:
+def _chunk_rows(obs: np.ndarray | dict[str, np.ndarray]) -> int:
+    """Rows per batched forward pass: at most 8192, and at most about 64 MB of float32 input (images)."""
+    arrays = obs.values() if isinstance(obs, dict) else [obs]
+    row_bytes = 4 * sum(int(np.prod(a.shape[1:])) for a in arrays)
+    return max(1, min(_EVAL_CHUNK, _EVAL_BYTES // max(row_bytes, 1)))
+
+
+def _rows_of(obs: np.ndarray | dict[str, np.ndarray], start: int, stop: int, device: th.device) -> TensorObs:
     if isinstance(obs, dict):
         return {k: th.as_tensor(v[start:stop], device=device) for k, v in obs.items()}
     return th.as_tensor(obs[start:stop], device=device)
+
+
+def _flat_rows(rollout: np.ndarray | dict[str, np.ndarray]) -> np.ndarray | dict[str, np.ndarray]:
+    """A rollout's ``(n_steps, n_envs, ...)`` observations as ``(n_steps * n_envs, ...)`` rows (views)."""
+    if isinstance(rollout, dict):
+        return {k: v.reshape(-1, *v.shape[2:]) for k, v in rollout.items()}
+    return rollout.reshape(-1, *rollout.shape[2:])
+
+
+def _as_rows(obs: Any, like: np.ndarray | dict[str, np.ndarray]) -> np.ndarray | dict[str, np.ndarray]:
+    """Observations of several environments (``last_obs``) as rows shaped like ``like``'s."""
+
+    def rows(value: Any, example: np.ndarray) -> np.ndarray:
+        return np.reshape(value, (-1, *example.shape[1:])).astype(example.dtype, copy=False)
+
+    if isinstance(like, dict):
+        return {k: rows(obs[k], v) for k, v in like.items()}
+    return rows(obs, like)
+
+
+def _concatenate_rows(parts: list[np.ndarray | dict[str, np.ndarray]]) -> np.ndarray | dict[str, np.ndarray]:
+    first = parts[0]
+    if isinstance(first, dict):
+        return {k: np.concatenate([p[k] for p in parts]) for k in first}
+    return np.concatenate(parts)  # type: ignore[arg-type]
 
 
 def _stack_obs(observations: list[Any]) -> np.ndarray | dict[str, np.ndarray]:
@@ -207,7 +238,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         # python_number: SB3 passes the seed to random.seed, which takes no NumPy integers
         check_number("seed", self.seed, low=0, high=MAX_SEED, integer=True, allow_none=True, python_number=True)
         if not (self.tensorboard_log is None or isinstance(self.tensorboard_log, str | os.PathLike)):
-            raise ValueError(f"tensorboard_log must be a folder path or None, got {self.tensorboard_log!r}")
+            raise ArgumentError(f"tensorboard_log must be a folder path or None, got {self.tensorboard_log!r}")
         check_class("rollout_buffer_class", self.rollout_buffer_class, RolloutBuffer, allow_none=True)
         check_keywords(
             "rollout_buffer_kwargs",
@@ -221,17 +252,21 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             use_sde=self.use_sde,
             observation_space=getattr(self, "observation_space", None),
         )
+        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
+            raise ArgumentError(
+                "normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample), got "
+                f"n_steps={self.n_steps} and n_envs={self.env.num_envs}"
+            )
         if minibatches:
             check_number("batch_size", batch_size, low=1, integer=True)
-            if self.env is not None and batch_size > self.n_steps * self.env.num_envs:
-                raise ValueError(
-                    f"batch_size must be at most n_steps * n_envs = {self.n_steps} * {self.env.num_envs} = "
-                    f"{self.n_steps * self.env.num_envs}, got {batch_size}"
-                )
-        if normalize_advantage and self.env is not None and self.n_steps * self.env.num_envs < 2:
-            raise ValueError("normalize_advantage needs n_steps * n_envs >= 2 (a standard deviation of one sample)")
+            if self.env is not None:
+                warn_truncated_minibatch(batch_size, self.n_steps, self.env.num_envs)
         if self.env is not None:
             check_rollout_size(self.n_steps, self.env.num_envs, self.observation_space, self.action_space)
+
+    def _maybe_recommend_cpu(self, mlp_class_name: str | None = None) -> None:
+        # SB3's warning for an MLP policy on a GPU, which knows SB3's MLP policy class only
+        super()._maybe_recommend_cpu(mlp_class_name or self.policy_aliases["MlpPolicy"].__name__)
 
     def plain_actor_critic(self) -> PlainActorCritic | None:
         """The closed-form training passes for the current policy, when its structure allows them (cached while
@@ -258,7 +293,11 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         """Fill ``rollout_buffer`` with ``n_rollout_steps`` steps per environment, then compute advantages.
 
         Callbacks see every step (``on_step`` with ``new_obs``, ``rewards``, ``dones``, ``infos`` and
-        ``actions`` in ``locals``); values and log-probabilities are filled in after the last step.
+        ``actions`` in ``locals``). For the library's own policies (:func:`own_behaviour`) values and
+        log-probabilities are filled in after the last step, in batched passes; any other policy is called as
+        SB3 calls it (``policy(obs)`` every step, ``predict_values`` for each truncated episode's final
+        observation at its step and for the last observation), and ``values`` and ``log_probs`` are in the
+        step's ``locals`` too.
 
         :return: False if a callback stopped training, True otherwise
         """
@@ -266,12 +305,14 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             raise RuntimeError("collect_rollouts needs a first observation: call learn(), which resets the env")
         policy = self.policy
         policy.set_training_mode(False)
+        self._merge_pending_statistics(rollout_buffer)
         rollout_buffer.reset()
         if self.use_sde:
             policy.reset_noise(env.num_envs)
         callback.on_rollout_start()
 
         sample_actions = _action_sampler(policy, self.device, n_rollout_steps, env.num_envs)
+        each_step = sample_actions if isinstance(sample_actions, _PolicyEachStep) else None
         is_box = isinstance(self.action_space, spaces.Box)
         low = high = np.zeros(0)
         # the samplers return Gaussian actions flat, (n_envs, d); a Box of several dimensions gets them in its shape
@@ -298,6 +339,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 policy.reset_noise(env.num_envs)
 
             actions = sample_actions(self._last_obs)
+            if each_step is not None:  # SB3's locals of the step
+                values, log_probs = each_step.values[step], each_step.log_probs[step]
             if reshape_actions:
                 actions = actions.reshape(action_rows)
             clipped_actions = actions
@@ -330,6 +373,8 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                         self._non_finite_final_observation(env, step, int(idx), skipped)
                         continue
                     truncated_final_obs.append((step, int(idx), final_obs))
+            if each_step is not None:  # the values of this step's truncations, at this step, as SB3
+                each_step.bootstrap(truncated_final_obs)
             self._last_obs = new_obs
             self._last_episode_starts = dones
 
@@ -338,12 +383,16 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         self._skipped_rows = skipped.reshape(-1) if skipped.any() else None
         if self.non_finite == "skip":
             self.logger.record("rollout/skipped_transitions", int(skipped.sum()))
-        self._finish_rollout(
-            rollout_buffer, new_obs, dones, truncated_final_obs, log_probs=getattr(sample_actions, "log_probs", None)
-        )
+        self._finish_rollout(rollout_buffer, new_obs, dones, truncated_final_obs, sample_actions)
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+    def _merge_pending_statistics(self, buffer: RolloutBuffer) -> None:
+        """Merge the observations of a rollout collected through SB3's per-step calls into the in-model
+        statistics (see :meth:`_finish_rollout`), before the buffer is reset for the next one."""
+        if self.__dict__.pop("_pending_statistics", False) and isinstance(self.policy, TrustActorCriticPolicy):
+            self.policy.update_normalization(buffer.observations)
 
     def _non_finite_transitions(
         self,
@@ -418,52 +467,36 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         last_obs: Any,
         last_dones: np.ndarray,
         truncated_final_obs: list[tuple[int, int, Any]],
-        log_probs: np.ndarray | None = None,
+        sampler: Any = None,
     ) -> None:
-        """Batched end-of-rollout work: statistics, values, log-probabilities (unless the sampler gave them:
-        ``log_probs``, one per step and env), bootstrapping, GAE."""
+        """End-of-rollout work: statistics, values and log-probabilities (batched, unless ``sampler`` computed
+        them step by step as SB3 does, or knew the log-probabilities beforehand), bootstrapping, GAE."""
         policy = self.policy
+        each_step = sampler if isinstance(sampler, _PolicyEachStep) else None
         if isinstance(policy, TrustActorCriticPolicy):
-            # Statistics change only here, between collection and training, so that the policy that
-            # training starts from is exactly the one whose log-probabilities are stored below.
-            policy.update_normalization(buffer.observations)
+            if each_step is None:
+                # Statistics change only here, between collection and training, so that the policy that
+                # training starts from is exactly the one whose values and log-probabilities are stored below.
+                policy.update_normalization(buffer.observations)
+            else:
+                # the stored values and log-probabilities came from the policy's own calls during collection,
+                # with the statistics as they were: training must start from that policy, so this rollout's
+                # observations join the statistics when the next rollout starts
+                self.__dict__["_pending_statistics"] = True
             if policy.reward_scaler is not None:
                 buffer.rewards[:] = self._scale_rewards(policy, buffer.rewards, buffer.episode_starts, last_dones)
 
-        # One batched pass over every observation whose value is needed: the rollout's (values and
-        # log-probabilities), then the last observation of each environment and the final observations of
-        # time-limit truncations (values only; their actions are placeholders and their log-probabilities unused).
-        n_rows, n_envs = buffer.buffer_size * buffer.n_envs, buffer.n_envs
-        obs = _rows_to_evaluate(buffer.observations, last_obs, [o for _, _, o in truncated_final_obs])
-        n_evaluated = n_rows + n_envs + len(truncated_final_obs)
-        actions = None
-        if log_probs is None:
-            flat_actions = buffer.actions.reshape(n_rows, *buffer.actions.shape[2:])
-            padding = np.zeros((n_evaluated - n_rows, *flat_actions.shape[1:]), dtype=flat_actions.dtype)
-            actions = self._actions_tensor(np.concatenate([flat_actions, padding]))
-        values = th.empty(n_evaluated)
-        evaluated_log_probs = th.empty(n_evaluated)
-        fast = self.plain_actor_critic()
-        with th.no_grad():
-            for start in range(0, n_evaluated, _EVAL_CHUNK):
-                stop = start + _EVAL_CHUNK
-                chunk_obs = _flat_obs_rows(obs, start, stop, self.device)
-                if actions is not None:
-                    chunk_values, chunk_log_prob, _ = policy.evaluate_actions(chunk_obs, actions[start:stop])
-                    evaluated_log_probs[start:stop] = chunk_log_prob.cpu()
-                elif fast is not None:  # the critic's closed-form pass: no module-call overhead
-                    chunk_values = fast.forward(fast.inputs(chunk_obs), actor=False).values  # type: ignore[arg-type]
-                else:
-                    chunk_values = policy.predict_values(chunk_obs)
-                values[start:stop] = chunk_values.flatten().cpu()
-        values_np = values.numpy()
-        buffer.values[:] = values_np[:n_rows].reshape(buffer.values.shape)
-        if log_probs is None:
-            log_probs = evaluated_log_probs.numpy()[:n_rows]
-        buffer.log_probs[:] = log_probs.reshape(buffer.log_probs.shape)
-        last_values = values_np[n_rows : n_rows + n_envs]
+        if each_step is not None:
+            buffer.values[:] = each_step.values
+            buffer.log_probs[:] = each_step.log_probs
+            last_values = each_step.last_values(last_obs)
+            truncation_values = np.asarray(each_step.truncation_values, dtype=np.float32)
+        else:
+            last_values, truncation_values = self._batched_values(
+                buffer, last_obs, [o for _, _, o in truncated_final_obs], getattr(sampler, "log_probs", None)
+            )
         # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
-        for (step, idx, _), value in zip(truncated_final_obs, values_np[n_rows + n_envs :], strict=True):
+        for (step, idx, _), value in zip(truncated_final_obs, truncation_values, strict=True):
             buffer.rewards[step, idx] += self.gamma * value
 
         buffer.advantages[:], buffer.returns[:] = compute_gae(
@@ -475,6 +508,44 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
             self.gamma,
             self.gae_lambda,
         )
+
+    def _batched_values(
+        self, buffer: RolloutBuffer, last_obs: Any, final_obs: list[Any], log_probs: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Batched passes over every observation whose value is needed: the rollout's (its values, into the
+        buffer, and its log-probabilities unless ``log_probs`` has them), each environment's last observation
+        and the final observations of time-limit truncations. Returns the last two's values."""
+        policy = self.policy
+        fast = self.plain_actor_critic()
+        rollout_obs = _flat_rows(buffer.observations)
+        n_rows = buffer.buffer_size * buffer.n_envs
+        actions = None
+        if log_probs is None:
+            actions = self._actions_tensor(buffer.actions.reshape(n_rows, *buffer.actions.shape[2:]))
+        evaluated_log_probs = np.empty(n_rows, dtype=np.float32)
+
+        def values_of(obs: np.ndarray | dict[str, np.ndarray], with_log_probs: bool = False) -> np.ndarray:
+            n, chunk = _observation_rows(obs), _chunk_rows(obs)
+            values = np.empty(n, dtype=np.float32)
+            with th.no_grad():
+                for start in range(0, n, chunk):
+                    rows = _rows_of(obs, start, start + chunk, self.device)
+                    if with_log_probs:
+                        assert actions is not None
+                        chunk_values, chunk_log_prob, _ = policy.evaluate_actions(rows, actions[start : start + chunk])
+                        evaluated_log_probs[start : start + chunk] = chunk_log_prob.cpu().numpy()
+                    elif fast is not None:  # the critic's closed-form pass: no module-call overhead
+                        chunk_values = fast.forward(fast.inputs(rows), actor=False).values
+                    else:
+                        chunk_values = policy.predict_values(rows)
+                    values[start : start + chunk] = chunk_values.flatten().cpu().numpy()
+            return values
+
+        buffer.values[:] = values_of(rollout_obs, with_log_probs=log_probs is None).reshape(buffer.values.shape)
+        buffer.log_probs[:] = (evaluated_log_probs if log_probs is None else log_probs).reshape(buffer.log_probs.shape)
+        extra = _concatenate_rows([_as_rows(o, rollout_obs) for o in [last_obs, *final_obs]])
+        extra_values = values_of(extra)
+        return extra_values[: buffer.n_envs], extra_values[buffer.n_envs :]
 
     def _scale_rewards(
         self, policy: TrustActorCriticPolicy, rewards: np.ndarray, episode_starts: np.ndarray, last_dones: np.ndarray
@@ -562,14 +633,22 @@ def _action_sampler(
 ) -> Callable[[Any], np.ndarray]:
     """``observations -> sampled actions`` for each of the ``n_steps`` steps of a rollout, as NumPy arrays.
 
-    The NumPy actor where the policy's structure allows it, else the policy's ``sample_actions`` (actor only),
-    else, for a policy that is not one of ours (e.g. loaded from an SB3 or sb3-contrib zip), SB3's
-    distribution object.
+    For a policy whose behaviour is the library's own (:func:`own_behaviour`): the NumPy actor where its
+    structure allows it; else, for a state-independent diagonal Gaussian, the policy's mean plus noise drawn
+    for the whole rollout (:class:`GaussianRolloutNoise`, as the NumPy actor draws it); else the distribution's
+    sample. Those know nothing of values, which the rollout's end computes in batched passes. Any other policy
+    is called as SB3 calls it, every step (:class:`_PolicyEachStep`).
     """
+    if not own_behaviour(policy):
+        return _PolicyEachStep(policy, device, n_steps, n_envs)
     if isinstance(policy, TrustActorCriticPolicy):
         numpy_actor = policy.numpy_actor()
         if numpy_actor is not None:
             return numpy_actor.rollout_sampler(n_steps, n_envs)
+    if type(policy.action_dist) is DiagGaussianDistribution and not policy.use_sde:
+        return _TorchGaussianSampler(policy, device, n_steps, n_envs)
+
+    if isinstance(policy, TrustActorCriticPolicy):
         torch_sample = policy.sample_actions
     else:
 
@@ -582,6 +661,56 @@ def _action_sampler(
             return torch_sample(obs_as_tensor(obs, device)).cpu().numpy()
 
     return sample
+
+
+class _TorchGaussianSampler:
+    """A diagonal Gaussian policy's actions, the mean through the policy's modules (images, Dict entries that
+    are not flat, ...), the noise from :class:`GaussianRolloutNoise` (log-probabilities known beforehand)."""
+
+    def __init__(self, policy: ActorCriticPolicy, device: th.device, n_steps: int, n_envs: int) -> None:
+        self.policy, self.device = policy, device
+        noise = GaussianRolloutNoise(n_steps, n_envs, policy.log_std.detach().cpu().numpy())
+        self.log_probs = noise.log_probs
+        self._scaled_noise = iter(noise.scaled)
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        with th.no_grad():
+            distribution = self.policy.get_distribution(obs_as_tensor(obs, self.device))
+            assert isinstance(distribution, DiagGaussianDistribution)  # checked by _action_sampler
+            mean = distribution.distribution.mean
+        return mean.cpu().numpy() + next(self._scaled_noise)
+
+
+class _PolicyEachStep:
+    """SB3's calls for a policy the fast paths were not written for (:func:`own_behaviour`): ``policy(obs)``
+    every step for the actions, values and log-probabilities; ``predict_values`` for the final observation of
+    each episode a time limit truncates, at that step; and for the last observation after the rollout."""
+
+    def __init__(self, policy: ActorCriticPolicy, device: th.device, n_steps: int, n_envs: int) -> None:
+        self.policy, self.device = policy, device
+        self.values = np.zeros((n_steps, n_envs), dtype=np.float32)
+        self.log_probs = np.zeros((n_steps, n_envs), dtype=np.float32)
+        self.truncation_values: list[float] = []
+        self._step = 0
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        with th.no_grad():
+            actions, values, log_probs = self.policy(obs_as_tensor(obs, self.device))
+        self.values[self._step] = values.flatten().cpu().numpy()
+        self.log_probs[self._step] = log_probs.flatten().cpu().numpy()
+        self._step += 1
+        return actions.cpu().numpy()
+
+    def bootstrap(self, truncated_final_obs: list[tuple[int, int, Any]]) -> None:
+        """The values of the final observations added to ``truncated_final_obs`` since the last call."""
+        for _, _, final_obs in truncated_final_obs[len(self.truncation_values) :]:
+            terminal_obs = self.policy.obs_to_tensor(final_obs)[0]
+            with th.no_grad():
+                self.truncation_values.append(float(self.policy.predict_values(terminal_obs)[0].item()))
+
+    def last_values(self, last_obs: Any) -> np.ndarray:
+        with th.no_grad():
+            return self.policy.predict_values(obs_as_tensor(last_obs, self.device)).flatten().cpu().numpy()
 
 
 def _reset_env(env: VecEnv, idx: int) -> Any:

@@ -24,7 +24,14 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.distributions import CategoricalDistribution, DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, FlattenExtractor
+from stable_baselines3.common.preprocessing import is_image_space
+from stable_baselines3.common.torch_layers import (
+    BaseFeaturesExtractor,
+    CombinedExtractor,
+    FlattenExtractor,
+    MlpExtractor,
+    NatureCNN,
+)
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
@@ -75,16 +82,106 @@ class SharedMlpExtractor(nn.Module):
         return self.shared_net(features)
 
 
-# activations the NumPy actor knows (in place, on float32 arrays)
+# SB3's and sb3-trust's module classes, besides torch's own (see _library_module)
+_LIBRARY_MODULES: frozenset[type[nn.Module]] = frozenset(
+    {
+        FlattenExtractor,
+        CombinedExtractor,
+        NatureCNN,
+        MlpExtractor,
+        SharedMlpExtractor,
+        ObservationNormalizer,
+        RunningMeanStd,
+        RewardScaler,
+    }
+)
+
+
+def flattens_only(extractor: nn.Module, observation_space: spaces.Space) -> bool:
+    """Whether a features extractor only flattens: SB3's ``FlattenExtractor`` on a Box, or its
+    ``CombinedExtractor`` on a Dict of Box entries (each flattened, then concatenated). Image spaces, which SB3
+    scales by 1/255, and Discrete entries, which it one-hot encodes, are not."""
+
+    def plain_box(space: spaces.Space) -> bool:
+        return isinstance(space, spaces.Box) and not is_image_space(space, check_channels=False)
+
+    if type(extractor) is FlattenExtractor:
+        return plain_box(observation_space)
+    if type(extractor) is CombinedExtractor and isinstance(observation_space, spaces.Dict):
+        return all(
+            plain_box(space) and type(extractor.extractors[key]) is nn.Flatten
+            for key, space in observation_space.spaces.items()
+        )
+    return False
+
+
+def plain_input_keys(policy: ActorCriticPolicy) -> list[str] | None:
+    """For Dict observations, the keys in the order SB3's ``CombinedExtractor`` concatenates them (its
+    extractors' order); None for other observations."""
+    extractor = policy.pi_features_extractor
+    return list(extractor.extractors) if isinstance(extractor, CombinedExtractor) else None
+
+
+# The policy methods SB3's rollout and training call (``forward``, ``predict_values``, ``evaluate_actions``,
+# ``get_distribution``, ``_predict``), what they rest on, and the ones sb3-trust's batched passes call instead.
+# A class that overrides one of them computes something the fast paths were not written for.
+BEHAVIOUR_METHODS = (
+    "forward",
+    "predict_values",
+    "evaluate_actions",
+    "get_distribution",
+    "_predict",
+    "extract_features",
+    "_get_action_dist_from_latent",
+    "obs_to_tensor",
+    "normalize_obs",
+    "sample_actions",
+    "_latents",
+    "_latent_pi",
+)
+# code whose behaviour the fast paths reproduce: SB3's and sb3-trust's policy methods
+_LIBRARY_CODE = ("stable_baselines3.", "sb3_trust.")
+
+
+def _module_hooks(module: nn.Module) -> bool:
+    return bool(
+        module._forward_hooks or module._forward_pre_hooks or module._backward_hooks or module._backward_pre_hooks
+    )
+
+
+def _parameter_hooks(param: th.Tensor) -> bool:
+    return bool(param._backward_hooks or param._post_accumulate_grad_hooks)
+
+
+def _global_module_hooks() -> bool:
+    """Whether hooks for every module are registered (``nn.modules.module.register_module_forward_hook`` ...)."""
+    hooks = nn.modules.module
+    return bool(
+        hooks._global_forward_hooks
+        or hooks._global_forward_pre_hooks
+        or hooks._global_backward_hooks
+        or hooks._global_backward_pre_hooks
+    )
+
+
+def _behaviour(policy: nn.Module) -> list[Any]:
+    """The implementations a policy's :data:`BEHAVIOUR_METHODS` resolve to: each class-level function, or the
+    instance attribute that shadows it."""
+    cls, own = type(policy), policy.__dict__
+    return [own[name] if name in own else getattr(cls, name, None) for name in BEHAVIOUR_METHODS]
+
+
 def structure_key(module: nn.Module) -> list[Any]:
-    """Every submodule and parameter of ``module``, and whether each parameter trains: compare two keys with
+    """Every submodule and parameter of ``module``, whether each parameter trains, the modules' types and
+    hooks, and for a policy the methods of :data:`BEHAVIOUR_METHODS`: compare two keys with
     :func:`same_structure`.
 
     The fast paths (the NumPy actor, the closed-form passes) are built from the modules they find and cached;
     a cache is valid while this key is unchanged. It changes when a layer is replaced (``policy.action_net =
-    nn.Linear(...)``), a parameter is replaced or frozen (``requires_grad_(False)``), not when values change in
-    place (optimizer steps, ``load_state_dict``). About 3 us for the specification's policy."""
-    key: list[Any] = []
+    nn.Linear(...)``), a parameter is replaced or frozen (``requires_grad_(False)``), a hook is registered or a
+    method is replaced, not when values change in place (optimizer steps, ``load_state_dict``). About 5 us for
+    the specification's policy."""
+    key: list[Any] = [_global_module_hooks()]
     stack: list[nn.Module | None] = [module]
     pop, push, add = stack.pop, stack.extend, key.append
     while stack:
@@ -92,10 +189,16 @@ def structure_key(module: nn.Module) -> list[Any]:
         add(mod)
         if mod is None:  # a child registered as None
             continue
+        add(type(mod))
+        add(bool(mod._forward_hooks or mod._forward_pre_hooks or mod._backward_hooks or mod._backward_pre_hooks))
         for param in mod._parameters.values():
             add(param)
-            add(param is not None and param.requires_grad)
+            if param is not None:
+                add(param.requires_grad)
+                add(bool(param._backward_hooks or param._post_accumulate_grad_hooks))
         push(mod._modules.values())
+    if isinstance(module, BaseModel):
+        key += _behaviour(module)
     return key
 
 
@@ -105,6 +208,39 @@ def same_structure(key: list[Any], other: list[Any] | None) -> bool:
     return other is not None and len(key) == len(other) and all(map(operator.is_, key, other))
 
 
+def _library_module(module_type: type) -> bool:
+    """Modules whose output for a batch is the output for each of its rows (so a batched pass gives what SB3's
+    per-step calls give): torch's own layers, SB3's features and MLP extractors, sb3-trust's."""
+    return module_type in _LIBRARY_MODULES or module_type.__module__.startswith("torch.nn.modules.")
+
+
+def own_behaviour(policy: ActorCriticPolicy) -> bool:
+    """Whether ``policy`` computes what SB3's and sb3-trust's code for it computes, so that the fast paths
+    (the NumPy actor, batched values and log-probabilities, the closed-form passes) give the numbers SB3's
+    per-step calls would: no method of :data:`BEHAVIOUR_METHODS` overridden outside SB3 and sb3-trust (on the
+    class or the instance), every submodule one of torch's, SB3's or sb3-trust's own module classes (exactly,
+    not a subclass), and no hooks on modules or parameters. Otherwise the algorithms make SB3's calls at SB3's
+    moments. Cached until :func:`structure_key` changes."""
+    key = structure_key(policy)
+    cached = policy.__dict__.get("_own_behaviour")
+    if cached is not None and same_structure(key, cached[0]):
+        return cached[1]
+    own = (
+        not _global_module_hooks()
+        and all(
+            impl is None or getattr(impl, "__module__", "").startswith(_LIBRARY_CODE) for impl in _behaviour(policy)
+        )
+        and all(
+            (module is policy or _library_module(type(module))) and not _module_hooks(module)
+            for module in policy.modules()
+        )
+        and not any(_parameter_hooks(param) for param in policy.parameters())
+    )
+    policy.__dict__["_own_behaviour"] = (key, own)
+    return own
+
+
+# activations the NumPy actor knows (in place, on float32 arrays)
 _NUMPY_ACTIVATIONS: dict[type[nn.Module], Callable[[np.ndarray], np.ndarray]] = {
     nn.Tanh: lambda x: np.tanh(x, out=x),
     nn.ReLU: lambda x: np.maximum(x, 0.0, out=x),
@@ -139,10 +275,14 @@ class NumpyGaussianActor:
         assert isinstance(head, nn.Linear)  # checked by build()
         self.layers.append((_view(head.weight).T, _view(head.bias), None))
         self.log_std = _view(policy.log_std)
-        normalizer = policy.obs_normalizer
-        rms: RunningMeanStd | None = None if normalizer is None else normalizer.stats["obs"]  # type: ignore[assignment]
-        self.obs_mean = None if rms is None else _view(rms._mean32)
-        self.obs_inv_std = None if rms is None else _view(rms._inv_std32)
+        #: Dict observations: the keys in the order SB3's CombinedExtractor concatenates them; None for a Box
+        self.keys = plain_input_keys(policy)
+        # in-model normalization: (mean, 1 / std) per normalized key (None for a Box observation)
+        self.stats: dict[str | None, tuple[np.ndarray, np.ndarray]] = {}
+        if policy.obs_normalizer is not None:
+            for key, rms in policy.obs_normalizer.stats.items():
+                rms_stats = (_view(rms._mean32), _view(rms._inv_std32))  # type: ignore[arg-type]
+                self.stats[None if self.keys is None else key] = rms_stats
         self.clip = policy.clip_observations
         self._sources = [(t, t.data_ptr()) for t in self._viewed]
 
@@ -163,17 +303,35 @@ class NumpyGaussianActor:
             return None
         return cls(policy, trunk)
 
-    def mean(self, obs: np.ndarray, layers: list[_NumpyLayer] | None = None) -> np.ndarray:
-        """The actor's mean for ``obs``, through ``layers`` (default: the views of the current parameters)."""
+    def _normalized(self, key: str | None, obs: Any) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)
-        if self.obs_mean is not None:
-            x = np.clip((x - self.obs_mean) * self.obs_inv_std, -self.clip, self.clip)
+        stats = self.stats.get(key)
+        if stats is not None:
+            x = np.clip((x - stats[0]) * stats[1], -self.clip, self.clip)
+        return x
+
+    def inputs(self, obs: np.ndarray | dict[str, np.ndarray], n_rows: int) -> np.ndarray:
+        """The network's input rows ``(n_rows, features)`` for ``n_rows`` observations: normalized (in-model
+        statistics), flattened, and for Dict observations concatenated as SB3's ``CombinedExtractor`` does."""
+        if self.keys is None:
+            return self._normalized(None, obs).reshape(n_rows, -1)
+        assert isinstance(obs, dict)  # plain_input_keys: Dict observations
+        return np.concatenate([self._normalized(key, obs[key]).reshape(n_rows, -1) for key in self.keys], axis=1)
+
+    def forward(self, x: np.ndarray, layers: list[_NumpyLayer] | None = None) -> np.ndarray:
+        """The actor's mean for input rows ``x`` (from :meth:`inputs`; one 1-D row, or a 2-D batch), through
+        ``layers`` (default: the views of the current parameters)."""
         for weight_t, bias, activation in self.layers if layers is None else layers:
             x = x @ weight_t
             x += bias
             if activation is not None:
                 x = activation(x)
         return x
+
+    def mean(self, obs: np.ndarray | dict[str, np.ndarray]) -> np.ndarray:
+        """The actor's mean ``(n, action_dim)`` for a batch of ``n`` observations."""
+        first = next(iter(obs.values())) if isinstance(obs, dict) else obs
+        return self.forward(self.inputs(obs, len(first)))
 
     def rollout_sampler(self, n_steps: int, n_envs: int) -> RolloutSampler:
         """``sample`` for the ``n_steps`` steps of one rollout, and the log-probabilities of its actions."""
@@ -184,31 +342,53 @@ class NumpyGaussianActor:
 _COPY_WEIGHTS_MIN_STEPS = 128
 
 
+class GaussianRolloutNoise:
+    """The standard normal draws of one rollout's Gaussian actions, made at its start in one NumPy call, and
+    the log-probabilities they give.
+
+    ``a = mu + sigma * z`` has ``log p(a) = -|z|^2 / 2 - sum(log sigma) - d log(2 pi) / 2``: each action's
+    log-probability follows from its noise alone, before the step is taken. Every path that samples a
+    state-independent diagonal Gaussian draws its noise here (NumPy's global generator, which SB3's
+    ``set_random_seed`` seeds), so a run is the same whichever path computes the mean (a Box observation and
+    the same observation as a one-key Dict give the same run).
+
+    :param n_steps: steps of the rollout
+    :param n_envs: environments
+    :param log_std: the policy's log-std, ``(action_dim,)``
+    """
+
+    def __init__(self, n_steps: int, n_envs: int, log_std: np.ndarray) -> None:
+        dim = len(log_std)
+        noise = np.random.standard_normal((n_steps, n_envs, dim))  # noqa: NPY002  (see above)
+        log_std = log_std.astype(np.float64)
+        #: ``(n_steps, n_envs)`` log-probabilities of the actions, step by step
+        self.log_probs = (-0.5 * np.square(noise).sum(axis=-1) - log_std.sum() - 0.5 * dim * np.log(2 * np.pi)).astype(
+            np.float32
+        )
+        #: ``(n_steps, n_envs, action_dim)`` float32 ``sigma * z``, added to each step's mean
+        self.scaled = (noise * np.exp(log_std)).astype(np.float32)
+
+
 class RolloutSampler:
-    """Samples the actions of one rollout's steps; knows their log-probabilities before the first step.
+    """Samples the actions of one rollout's steps with the NumPy actor; knows their log-probabilities before
+    the first step (:class:`GaussianRolloutNoise`).
 
     The parameters do not change during collection, so the weights are copied once (into the layout fastest for
-    single observations; the same actions to float32 rounding), the noise of every step is drawn in one call,
-    the standard deviation computed once, and each action's log-probability follows from its noise alone:
-    ``a = mu + sigma * z`` has ``log p(a) = -|z|^2 / 2 - sum(log sigma) - d log(2 pi) / 2``. That saves the
-    actor's share of the batched pass at the end of the rollout (only values are left to compute there). A
-    callback that changes the policy's parameters during collection therefore acts from the next rollout.
+    single observations; the same actions to float32 rounding), the noise of every step is drawn in one call
+    and the standard deviation computed once. That saves the actor's share of the batched pass at the end of
+    the rollout (only values are left to compute there). A callback that changes the policy's parameters
+    during collection therefore acts from the next rollout.
     """
 
     def __init__(self, actor: NumpyGaussianActor, n_steps: int, n_envs: int) -> None:
         self.actor = actor
-        dim = len(actor.log_std)
-        noise = np.random.standard_normal((n_steps, n_envs, dim))  # noqa: NPY002  (see NumpyGaussianActor)
-        log_std = actor.log_std.astype(np.float64)
-        #: ``(n_steps, n_envs)`` log-probabilities of the actions this sampler returns, step by step
-        self.log_probs = (-0.5 * np.square(noise).sum(axis=-1) - log_std.sum() - 0.5 * dim * np.log(2 * np.pi)).astype(
-            np.float32
-        )
-        scaled_noise = (noise * np.exp(log_std)).astype(np.float32)
+        noise = GaussianRolloutNoise(n_steps, n_envs, actor.log_std)
+        self.log_probs = noise.log_probs
+        self._n_envs = n_envs
         # one environment: the steps run on 1-D rows, whose elementwise operations skip broadcasting (a third
         # less time for each bias addition); the action is returned as the (1, dim) row callers expect
         self._single = n_envs == 1
-        self._scaled_noise = iter(scaled_noise[:, 0] if self._single else scaled_noise)
+        self._scaled_noise = iter(noise.scaled[:, 0] if self._single else noise.scaled)
         # C-contiguous copies of the transposed weights: a one-observation product with them is faster than
         # with the transposed views (9.8 against 15.6 us per step for HalfCheetah-v5's actor, measured here),
         # but the copy costs about 70 us, which only long rollouts repay (not A2C's 5 steps)
@@ -216,12 +396,13 @@ class RolloutSampler:
         if n_steps >= _COPY_WEIGHTS_MIN_STEPS:
             self._layers = [(np.ascontiguousarray(w), bias, activation) for w, bias, activation in actor.layers]
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
+    def __call__(self, obs: np.ndarray | dict[str, np.ndarray]) -> np.ndarray:
+        x = self.actor.inputs(obs, self._n_envs)
         if self._single:
-            action = self.actor.mean(obs.reshape(-1), self._layers)
+            action = self.actor.forward(x[0], self._layers)
             action += next(self._scaled_noise)
             return action[None]
-        actions = self.actor.mean(obs, self._layers)
+        actions = self.actor.forward(x, self._layers)
         actions += next(self._scaled_noise)
         return actions
 
@@ -258,7 +439,9 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         **kwargs: Any,
     ) -> None:
         if net_arch is None:
-            net_arch = self.default_net_arch.copy()
+            # SB3's default after its NatureCNN is no hidden layer; the specification's networks are for vectors
+            cnn = kwargs.get("features_extractor_class") is NatureCNN
+            net_arch = [] if cnn else self.default_net_arch.copy()
         optimizer_class = kwargs.get("optimizer_class", th.optim.Adam)
         if kwargs.get("optimizer_kwargs") is None and optimizer_class is th.optim.Adam:
             # SB3's default eps, and the fused Adam kernel: one kernel instead of a Python loop over
@@ -302,11 +485,17 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         # train(mode)), in each module's __dict__, where nn.Module keeps ``training`` (its __setattr__ costs
         # ~5 us a call)
         key = structure_key(self)  # a module added since the last switch must be switched too
-        cached: tuple[list[Any], list[nn.Module]] | None = self.__dict__.get("_all_modules")
+        cached: tuple[list[Any], list[nn.Module], bool] | None = self.__dict__.get("_all_modules")
         changed = cached is None or not same_structure(key, cached[0])
         if cached is None or changed:
-            cached = self.__dict__["_all_modules"] = (key, list(self.modules()))
-        if self.training != mode or changed:
+            modules = list(self.modules())
+            # a module with its own train() (one that freezes a batch norm, say) is switched by nn.Module.train,
+            # which calls it, as SB3's set_training_mode does
+            own_train = any(type(module).train is not nn.Module.train for module in modules)
+            cached = self.__dict__["_all_modules"] = (key, modules, own_train)
+        if cached[2]:
+            self.train(mode)
+        elif self.training != mode or changed:
             for module in cached[1]:
                 if type(module).__setattr__ is nn.Module.__setattr__:
                     module.__dict__["training"] = mode
@@ -343,29 +532,40 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
 
     # --- SB3 interface, with closed forms where they apply ------------------------------------------------
 
-    def forward(self, obs: th.Tensor, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        if not self._is_gaussian:
-            return super().forward(obs, deterministic)
-        latent_pi, latent_vf = self._latents(obs)
-        mean = self.action_net(latent_pi)
-        actions = mean if deterministic else mean + th.randn_like(mean) * self.log_std.exp()
-        return actions, self.value_net(latent_vf), gaussian_log_prob(actions, mean, self.log_std)
-
     def plain_gaussian_trunk(self) -> nn.Sequential | None:
-        """The actor's MLP trunk when the actor is the plain structure that fast paths cover: flat Box
-        observations (no features-extractor parameters), a ``Sequential`` of ``Linear`` and Tanh/ReLU layers,
-        a linear mean head and a state-independent log-std (no gSDE). None otherwise."""
-        if not self._is_gaussian or self.use_sde or not isinstance(self.action_net, nn.Linear):
+        """The actor's MLP trunk when the actor is the plain structure that the fast paths cover, else None:
+        the policy's own behaviour (:func:`own_behaviour`), observations that are only flattened (a Box, or a
+        Dict of Box entries; no images), a ``Sequential`` of ``Linear`` and Tanh/ReLU layers in SB3's
+        ``MlpExtractor`` or :class:`SharedMlpExtractor`, a linear mean head and a state-independent log-std
+        (no gSDE). Exact classes, not subclasses: a subclass may compute something else."""
+        if not self._is_gaussian or self.use_sde or type(self.action_net) is not nn.Linear:
             return None
-        if not isinstance(self.pi_features_extractor, FlattenExtractor) or len(self.observation_space.shape) != 1:  # type: ignore[arg-type]
+        if not flattens_only(self.pi_features_extractor, self.observation_space):
             return None
         extractor = self.mlp_extractor
-        trunk = getattr(extractor, "shared_net" if isinstance(extractor, SharedMlpExtractor) else "policy_net", None)
-        if not isinstance(trunk, nn.Sequential):
+        if type(extractor) is SharedMlpExtractor:
+            trunk = extractor.shared_net
+        elif type(extractor) is MlpExtractor:
+            trunk = extractor.policy_net
+        else:
             return None
-        if any(not isinstance(m, nn.Linear) and type(m) not in _NUMPY_ACTIVATIONS for m in trunk):
+        if type(trunk) is not nn.Sequential:
             return None
-        return trunk
+        if any(type(m) is not nn.Linear and type(m) not in _NUMPY_ACTIVATIONS for m in trunk):
+            return None
+        return trunk if own_behaviour(self) else None
+
+    def plain_inputs(self, obs: PyTorchObs, dtype: th.dtype = th.float32) -> th.Tensor:
+        """The network input of the plain structure (:meth:`plain_gaussian_trunk`) for raw observations:
+        normalized (in-model statistics), as ``dtype``, flattened, a Dict's entries concatenated in the order of
+        SB3's ``CombinedExtractor``; what ``extract_features`` computes, without the module calls."""
+        normalized = self.normalize_obs(obs)
+        if isinstance(normalized, dict):
+            keys = plain_input_keys(self)
+            assert keys is not None  # Dict observations
+            n_rows = len(normalized[keys[0]])
+            return th.cat([normalized[key].to(dtype).reshape(n_rows, -1) for key in keys], dim=1)
+        return normalized.to(dtype).reshape(len(normalized), -1)
 
     def numpy_actor(self) -> NumpyGaussianActor | None:
         """A NumPy evaluation of the actor for rollout steps, when the policy has the plain structure.
@@ -382,12 +582,10 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         return actor
 
     def sample_actions(self, obs: PyTorchObs) -> th.Tensor:
-        """Stochastic actions from the actor alone (no critic pass), as used during rollout collection."""
-        latent_pi = self._latent_pi(obs)
-        if self._is_gaussian:
-            mean = self.action_net(latent_pi)
-            return mean + th.randn_like(mean) * self.log_std.exp()
-        actions = self._get_action_dist_from_latent(latent_pi).get_actions(deterministic=False)
+        """Stochastic actions from the actor alone (no critic pass), as used during rollout collection (for the
+        distributions other than the state-independent Gaussian, whose noise :class:`GaussianRolloutNoise`
+        draws)."""
+        actions = self._get_action_dist_from_latent(self._latent_pi(obs)).get_actions(deterministic=False)
         return actions.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
 
     def evaluate_actions(self, obs: PyTorchObs, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
@@ -448,7 +646,28 @@ class MultiInputSharedActorCriticPolicy(SharedActorCriticPolicy):
         super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
 
 
+class CnnTrustActorCriticPolicy(TrustActorCriticPolicy):
+    """:class:`TrustActorCriticPolicy` for image observations: SB3's ``NatureCNN`` features extractor (shared
+    by actor and critic, as in SB3's ``CnnPolicy``), then by default no hidden layer before the heads (SB3's
+    default after ``NatureCNN``). Images are scaled to [0, 1] as in SB3 (``normalize_images``); channel-last
+    images are transposed by SB3's ``VecTransposeImage``, which the algorithms add."""
+
+    def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = NatureCNN, **kwargs: Any):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
+class CnnSharedActorCriticPolicy(SharedActorCriticPolicy):
+    """:class:`SharedActorCriticPolicy` (A2C) for image observations: SB3's ``NatureCNN``, then by default no
+    trunk layer before the actor and critic heads, as SB3's A2C ``CnnPolicy``."""
+
+    def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = NatureCNN, **kwargs: Any):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
 __all__ = [
+    "CnnSharedActorCriticPolicy",
+    "CnnTrustActorCriticPolicy",
+    "GaussianRolloutNoise",
     "MultiInputSharedActorCriticPolicy",
     "MultiInputTrustActorCriticPolicy",
     "SharedActorCriticPolicy",

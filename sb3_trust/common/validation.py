@@ -1,4 +1,5 @@
-"""Argument checks that raise ``ValueError`` naming the argument, its value and what is allowed (one line)."""
+"""Argument checks that raise :class:`ArgumentError` (a ``ValueError``) naming the argument, its value and what
+is allowed (one line)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 import numbers
 import operator
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -50,6 +52,16 @@ _POLICY_FLAGS = (
 )
 
 
+class ArgumentError(ValueError, AssertionError):
+    """An invalid argument of an algorithm or a policy: a ``ValueError`` with one line naming the argument, its
+    value and what is allowed.
+
+    It is an ``AssertionError`` too because SB3 checks the same arguments with ``assert``, and code written for
+    SB3 catches that (its own tests, with ``pytest.raises(AssertionError)``; a tuner that prunes a trial on it),
+    so such code keeps working with sb3-trust's algorithms.
+    """
+
+
 def check_number(
     name: str,
     value: Any,
@@ -80,15 +92,15 @@ def check_number(
         try:
             start = value(1.0)
         except Exception as error:  # a user's function: any failure means it is not a schedule
-            raise ValueError(f"{name} must be {allowed}; its schedule failed at progress 1: {error!r}") from None
+            raise ArgumentError(f"{name} must be {allowed}; its schedule failed at progress 1: {error!r}") from None
         if not _in_interval(start, low, high, low_open, high_open, integer=integer):
-            raise ValueError(f"{name} must be {allowed}; its schedule gives {start!r} at the start of training")
+            raise ArgumentError(f"{name} must be {allowed}; its schedule gives {start!r} at the start of training")
         return
     if (python_number or schedule) and isinstance(value, numbers.Real) and not isinstance(value, int | float):
-        raise ValueError(f"{name} must be {allowed} as a Python {'int' if integer else 'float'}, got {value!r}")
+        raise ArgumentError(f"{name} must be {allowed} as a Python {'int' if integer else 'float'}, got {value!r}")
     if not _in_interval(value, low, high, low_open, high_open, integer=integer):
         beyond = "" if integer or not _beyond_float32(value) else f" (beyond float32's {FLOAT32_MAX:.3g})"
-        raise ValueError(f"{name} must be {allowed}, got {value!r}{beyond}")
+        raise ArgumentError(f"{name} must be {allowed}, got {value!r}{beyond}")
 
 
 def _beyond_float32(value: Any) -> bool:
@@ -129,14 +141,28 @@ def _bound(value: float) -> str:
     return str(value) if isinstance(value, int) else f"{value:g}"
 
 
+def warn_truncated_minibatch(batch_size: int, n_steps: int, n_envs: int) -> None:
+    """SB3's warning when the rollout (``n_steps * n_envs``) is not a multiple of ``batch_size``: each epoch then
+    ends with a smaller minibatch (the whole rollout, when ``batch_size`` is larger than it)."""
+    rollout = n_steps * n_envs
+    if rollout % batch_size:
+        warnings.warn(
+            f"batch_size={batch_size} does not divide the rollout of n_steps * n_envs = {n_steps} * {n_envs} = "
+            f"{rollout}: after every {rollout // batch_size} untruncated mini-batches, there will be a truncated "
+            f"mini-batch of size {rollout % batch_size}. A batch_size that divides n_steps * n_envs avoids it.",
+            UserWarning,
+            stacklevel=4,
+        )
+
+
 def check_choice(name: str, value: Any, choices: tuple[Any, ...]) -> None:
     if not any(isinstance(value, type(choice)) and value == choice for choice in choices):
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        raise ArgumentError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
 
 
 def check_bool(name: str, value: Any) -> None:
     if not isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
+        raise ArgumentError(f"{name} must be True or False, got {value!r}")
 
 
 def check_class(name: str, value: Any, base: type, *, allow_none: bool = False) -> None:
@@ -145,7 +171,7 @@ def check_class(name: str, value: Any, base: type, *, allow_none: bool = False) 
         return
     if not (isinstance(value, type) and issubclass(value, base)):
         none = " or None" if allow_none else ""
-        raise ValueError(f"{name} must be a subclass of {base.__module__}.{base.__qualname__}{none}, got {value!r}")
+        raise ArgumentError(f"{name} must be a subclass of {base.__module__}.{base.__qualname__}{none}, got {value!r}")
 
 
 def accepted_keywords(target: Callable[..., Any]) -> frozenset[str] | None:
@@ -181,16 +207,16 @@ def check_keywords(
         return
     target_name = getattr(target, "__qualname__", repr(target))
     if not isinstance(value, Mapping):
-        raise ValueError(f"{name} must be a mapping of keyword arguments of {target_name} or None, got {value!r}")
+        raise ArgumentError(f"{name} must be a mapping of keyword arguments of {target_name} or None, got {value!r}")
     for key in value:
         if reserved and key in reserved:
-            raise ValueError(f"{name}: {key!r} is set by {reserved[key]}, not here")
+            raise ArgumentError(f"{name}: {key!r} is set by {reserved[key]}, not here")
     accepted = accepted_keywords(target)
     unknown = [key for key in value if accepted is not None and key not in accepted]
     if unknown:
         valid = sorted(accepted - set(reserved or ())) if accepted is not None else []
         takes = f"it takes {', '.join(valid)}" if valid else "it takes none beyond those the algorithm passes"
-        raise ValueError(f"{name}: {target_name} takes no argument {unknown[0]!r}; {takes}")
+        raise ArgumentError(f"{name}: {target_name} takes no argument {unknown[0]!r}; {takes}")
 
 
 def check_device(name: str, value: Any) -> None:
@@ -200,15 +226,15 @@ def check_device(name: str, value: Any) -> None:
     if isinstance(value, str) and value == "auto":
         return
     if not isinstance(value, str | th.device):
-        raise ValueError(f"{allowed}, got {value!r}")
+        raise ArgumentError(f"{allowed}, got {value!r}")
     try:
         device = th.device(value)
     except (RuntimeError, TypeError, ValueError):
-        raise ValueError(f"{allowed}, got {value!r}") from None
+        raise ArgumentError(f"{allowed}, got {value!r}") from None
     if device.type not in DEVICE_TYPES:
-        raise ValueError(f"{allowed}, got {value!r}")
+        raise ArgumentError(f"{allowed}, got {value!r}")
     if device.type == "mps" and not th.backends.mps.is_available():
-        raise ValueError(f"{name} {value!r}: MPS is not available on this machine")
+        raise ArgumentError(f"{name} {value!r}: MPS is not available on this machine")
 
 
 def physical_memory_bytes() -> int | None:
@@ -224,7 +250,7 @@ def check_fits_in_memory(what: str, n_bytes: int) -> None:
     ``n_bytes`` is enough; NumPy and torch would fail late, or get the process killed)."""
     memory = physical_memory_bytes()
     if memory is not None and n_bytes > memory:
-        raise ValueError(
+        raise ArgumentError(
             f"{what} needs at least {_gigabytes(n_bytes)} of memory, more than this machine's {_gigabytes(memory)}"
         )
 
@@ -269,7 +295,7 @@ def check_policy(
             if given
             else f"policy {name} (its features extractor is CombinedExtractor)"
         )
-        raise ValueError(f"{what} takes Dict observations, got {observation_space}; use MlpPolicy")
+        raise ArgumentError(f"{what} takes Dict observations, got {observation_space}; use MlpPolicy")
     check_keywords(
         "policy_kwargs",
         policy_kwargs,
@@ -290,7 +316,7 @@ def check_policy(
         if flag in kwargs:
             check_bool(f"policy_kwargs {flag}", kwargs[flag])
     if kwargs.get("squash_output") and not use_sde:
-        raise ValueError("policy_kwargs squash_output=True needs use_sde=True (SB3 squashes gSDE actions only)")
+        raise ArgumentError("policy_kwargs squash_output=True needs use_sde=True (SB3 squashes gSDE actions only)")
     if "log_std_init" in kwargs:
         check_number("policy_kwargs log_std_init", kwargs["log_std_init"])
     if "clip_observations" in kwargs:
@@ -309,7 +335,7 @@ def check_policy(
         check_class("policy_kwargs optimizer_class", optimizer, th.optim.Optimizer)
         closure = inspect.signature(optimizer.step).parameters.get("closure")
         if closure is not None and closure.default is inspect.Parameter.empty:
-            raise ValueError(
+            raise ArgumentError(
                 f"policy_kwargs optimizer_class {optimizer.__name__} needs a closure in step(), which SB3 does not "
                 "pass; choose another (Adam, RMSprop, SGD)"
             )
@@ -329,10 +355,13 @@ def _check_net_arch(net_arch: Any, observation_space: spaces.Space | None) -> No
     allowed = "a list of layer widths (positive integers), dict(pi=[...], vf=[...]) or None"
     if net_arch is None:
         return
+    if isinstance(net_arch, list) and len(net_arch) == 1 and isinstance(net_arch[0], Mapping):
+        # SB3's format before 1.8 (with shared layers, since removed): SB3's policy warns and takes the dict
+        net_arch = net_arch[0]
     if isinstance(net_arch, Mapping):
         unknown = [key for key in net_arch if key not in ("pi", "vf")]
         if unknown:
-            raise ValueError(f"policy_kwargs net_arch must be {allowed}; unknown key {unknown[0]!r}")
+            raise ArgumentError(f"policy_kwargs net_arch must be {allowed}; unknown key {unknown[0]!r}")
         chains = list(net_arch.values())
     else:
         chains = [net_arch]
@@ -340,7 +369,7 @@ def _check_net_arch(net_arch: Any, observation_space: spaces.Space | None) -> No
         if not isinstance(widths, list | tuple) or not all(
             _in_interval(w, 1, None, False, False, integer=True) for w in widths
         ):
-            raise ValueError(f"policy_kwargs net_arch must be {allowed}, got {net_arch!r}")
+            raise ArgumentError(f"policy_kwargs net_arch must be {allowed}, got {net_arch!r}")
     # the weights alone (float32), from the flattened observation through each chain of layers
     n_weights = sum(
         sum(a * b for a, b in zip([_flat_size(observation_space), *widths], widths, strict=False)) for widths in chains
@@ -353,7 +382,7 @@ def _check_activation(activation: Any) -> None:
     try:
         activation()
     except TypeError as error:
-        raise ValueError(
+        raise ArgumentError(
             f"policy_kwargs activation_fn must be an activation class that takes no arguments (nn.Tanh, nn.ReLU), "
             f"got {activation!r} ({error})"
         ) from None
@@ -363,16 +392,16 @@ def _check_optimizer_kwargs(optimizer: Any, optimizer_kwargs: Any) -> None:
     if optimizer_kwargs is None:
         return
     if not isinstance(optimizer_kwargs, Mapping):
-        raise ValueError(f"policy_kwargs optimizer_kwargs must be a mapping or None, got {optimizer_kwargs!r}")
+        raise ArgumentError(f"policy_kwargs optimizer_kwargs must be a mapping or None, got {optimizer_kwargs!r}")
     for key, source in (("params", "the policy"), ("lr", "the algorithm's learning_rate")):
         if key in optimizer_kwargs:
-            raise ValueError(f"policy_kwargs optimizer_kwargs: {key!r} is set by {source}, not here")
+            raise ArgumentError(f"policy_kwargs optimizer_kwargs: {key!r} is set by {source}, not here")
     # the optimizer checks its own arguments when it is made: make one on a throw-away parameter
     try:
         optimizer([nn.Parameter(th.zeros(1))], lr=1e-3, **optimizer_kwargs)
     except (TypeError, ValueError, RuntimeError) as error:
         first_line = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise ValueError(f"policy_kwargs optimizer_kwargs {dict(optimizer_kwargs)!r}: {first_line}") from None
+        raise ArgumentError(f"policy_kwargs optimizer_kwargs {dict(optimizer_kwargs)!r}: {first_line}") from None
 
 
 def check_base_arguments(
@@ -388,7 +417,7 @@ def check_base_arguments(
     """SB3's ``BaseAlgorithm`` and ``OnPolicyAlgorithm`` arguments that their ``__init__`` act on at once
     (checked before they see them)."""
     if not (rollout_buffer_kwargs is None or isinstance(rollout_buffer_kwargs, Mapping)):  # SB3 takes its truth
-        raise ValueError(f"rollout_buffer_kwargs must be a mapping or None, got {rollout_buffer_kwargs!r}")
+        raise ArgumentError(f"rollout_buffer_kwargs must be a mapping or None, got {rollout_buffer_kwargs!r}")
     if isinstance(policy, str):
         check_choice("policy", policy, tuple(policy_aliases))
     else:
@@ -396,7 +425,7 @@ def check_base_arguments(
     check_bool("use_sde", use_sde)
     action_space = getattr(env, "action_space", None)  # None for an env id, which SB3 makes (and checks) itself
     if use_sde and isinstance(action_space, spaces.Space) and not isinstance(action_space, spaces.Box):
-        raise ValueError(f"use_sde=True needs continuous (Box) actions, got an action space {action_space}")
+        raise ArgumentError(f"use_sde=True needs continuous (Box) actions, got an action space {action_space}")
     check_number("verbose", verbose, low=0, integer=True)
     check_device("device", device)
 

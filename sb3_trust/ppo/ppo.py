@@ -18,8 +18,8 @@ from torch.nn import functional as F
 from sb3_trust.common.fast_mlp import GaussianLogProb, PlainActorCritic, gaussian_entropy_value
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
 from sb3_trust.common.policies import TrustActorCriticPolicy
-from sb3_trust.common.validation import check_number
-from sb3_trust.ppo.policies import MlpPolicy, MultiInputPolicy
+from sb3_trust.common.validation import ArgumentError, check_number
+from sb3_trust.ppo.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 
 SelfPPO = TypeVar("SelfPPO", bound="PPO")
 
@@ -90,6 +90,7 @@ class PPO(TrustOnPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
         "MultiInputPolicy": MultiInputPolicy,
     }
 
@@ -231,7 +232,7 @@ class PPO(TrustOnPolicyAlgorithm):
 
         # the closed-form forward and backward passes when the policy has the plain structure, else autograd
         fast = self.plain_actor_critic()
-        inputs = None if fast is None else fast.inputs(data.observations)  # type: ignore[arg-type]
+        inputs = None if fast is None else fast.inputs(data.observations)
 
         log = _UpdateLog()
         gradient_steps = 0
@@ -275,7 +276,7 @@ class PPO(TrustOnPolicyAlgorithm):
                 break
 
         self._n_updates += gradient_steps
-        log.record(self.logger, clip_range)
+        log.record(self.logger, clip_range, ent_coef=self.ent_coef, vf_coef=self.vf_coef)
         self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
         self.logger.record("train/n_epochs", gradient_steps / batches_per_epoch)
         self.logger.record(
@@ -420,13 +421,21 @@ class _UpdateLog:
         self.evaluated: list[_Minibatch] = []  # every minibatch whose KL was measured (approx_kl)
         self.stepped: list[_Minibatch] = []  # those whose gradient step was taken (losses, clip fraction)
 
-    def record(self, logger: Any, clip_range: float) -> None:
+    def record(self, logger: Any, clip_range: float, *, ent_coef: float, vf_coef: float) -> None:
         kl = _per_minibatch_mean([(m.ratio - 1) - m.log_ratio for m in self.evaluated]) if self.evaluated else None
         logger.record("train/approx_kl", float("nan") if kl is None else kl)
         if not self.stepped:
-            for key in ("entropy_loss", "policy_gradient_loss", "value_loss", "clip_fraction"):
+            for key in ("entropy_loss", "policy_gradient_loss", "value_loss", "clip_fraction", "loss"):
                 logger.record(f"train/{key}", float("nan"))
             return
+        # SB3 logs the total loss of the last minibatch
+        last = self.stepped[-1]
+        last_loss = (
+            -clipped_surrogate(last.ratio, last.advantages, clip_range).mean()
+            + ent_coef * last.entropy_loss
+            + vf_coef * last.value_error.square().mean()
+        )
+        logger.record("train/loss", last_loss.item())
         ratio = th.cat([m.ratio for m in self.stepped])
         advantages = th.cat([m.advantages for m in self.stepped])
         sizes = [len(m.ratio) for m in self.stepped]
@@ -448,7 +457,7 @@ def advantage_scope(normalize_advantage: Any) -> str | None:
     if isinstance(normalize_advantage, bool | np.bool_):
         return "rollout" if normalize_advantage else None
     allowed = ", ".join(["True", "False", *map(repr, ADVANTAGE_SCOPES)])
-    raise ValueError(f"normalize_advantage must be one of {allowed}, got {normalize_advantage!r}")
+    raise ArgumentError(f"normalize_advantage must be one of {allowed}, got {normalize_advantage!r}")
 
 
 def _normalized(advantages: th.Tensor) -> th.Tensor:

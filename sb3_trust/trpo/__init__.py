@@ -1,4 +1,4 @@
-from sb3_trust.trpo.policies import MlpPolicy, MultiInputPolicy
+from sb3_trust.trpo.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 from sb3_trust.trpo.trpo import TRPO
 
-__all__ = ["TRPO", "MlpPolicy", "MultiInputPolicy"]
+__all__ = ["TRPO", "CnnPolicy", "MlpPolicy", "MultiInputPolicy"]

@@ -24,8 +24,8 @@ from sb3_trust.common.fisher import (
 )
 from sb3_trust.common.math import assign_flat, conjugate_gradient, flatten
 from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm, split_actor_critic_parameters
-from sb3_trust.common.validation import check_choice, check_number
-from sb3_trust.trpo.policies import MlpPolicy, MultiInputPolicy
+from sb3_trust.common.validation import ArgumentError, check_choice, check_number
+from sb3_trust.trpo.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 
 SelfTRPO = TypeVar("SelfTRPO", bound="TRPO")
 
@@ -89,6 +89,7 @@ class TRPO(TrustOnPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
         "MultiInputPolicy": MultiInputPolicy,
     }
     policy: ActorCriticPolicy
@@ -174,7 +175,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         self.kl_action_reduction = kl_action_reduction
         self._validate_common(batch_size, normalize_advantage, non_finite)
         if self.env is not None and sub_sampling_factor > self.n_steps * self.env.num_envs:
-            raise ValueError(
+            raise ArgumentError(
                 f"sub_sampling_factor must be at most n_steps * n_envs = {self.n_steps * self.env.num_envs} (every "
                 f"n-th sample of the rollout), got {sub_sampling_factor}"
             )
@@ -185,7 +186,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         super()._setup_model()
         self.actor_params, self.critic_params = split_actor_critic_parameters(self.policy)
         if not self.critic_params:
-            raise ValueError("TRPO needs a policy whose value function has parameters of its own")
+            raise ArgumentError("TRPO needs a policy whose value function has parameters of its own")
         # The critic's optimizer: the policy's optimizer class, over the critic's parameters only
         self.policy.optimizer = self.policy.optimizer_class(  # type: ignore[call-arg]
             self.critic_params, lr=self.lr_schedule(1), **self.policy.optimizer_kwargs
@@ -299,7 +300,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         obs = data.observations
         # closed-form passes for a plain critic network of its own (a shared trunk is the actor's: autograd)
         fast = self.plain_actor_critic()
-        inputs = None if fast is None or fast.trunk is not None else fast.inputs(obs)  # type: ignore[arg-type]
+        inputs = None if fast is None or fast.trunk is not None else fast.inputs(obs)
         for _ in range(self.n_critic_updates):
             permutation = th.randperm(n_samples, device=self.device)
             # shuffled once per epoch, so that each minibatch of the closed form is a slice (a view)
