@@ -10,7 +10,13 @@ parameters with the in-model normalization statistics, the optimizers' states, `
   yet written
   (SB3 writes an update's ``train/`` values with the next rollout's row), the algorithm's class, and the
   caller's metadata;
-- ``vec_normalize.pkl``: the ``VecNormalize`` statistics, when the model's environment has them.
+- ``vec_normalize.json``: the ``VecNormalize`` statistics, when the model's environment has them, in the JSON
+  form of :mod:`sb3_trust.common.serialization` (arrays as dtype, shape and bytes).
+
+Nothing in a checkpoint needs unpickling: the model zip carries the JSON form of what SB3 pickles
+(:mod:`sb3_trust.common.safe_load`), and :func:`load_checkpoint` reads it all without pickle. Checkpoints of
+the previous format (1: the statistics in ``vec_normalize.pkl``, the episode buffers only as pickles) are
+read only with ``trust_pickles=True``.
 
 Checkpoints are taken where the model is consistent: at a rollout's start, right after an update, when the
 parameters, statistics and counters all belong to the same step. A checkpoint asked for in the middle of a
@@ -57,6 +63,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
@@ -64,10 +71,16 @@ from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from sb3_trust.common.model_zip import read_model_zip
+from sb3_trust.common.safe_load import OPT_OUT, SafeLoadError, add_json_form, load_model
+from sb3_trust.common.serialization import Unreadable, from_json_form, to_json_form
 
-CHECKPOINT_FORMAT = 1
+# 2: nothing pickled (the VecNormalize statistics as JSON, the model zip with its JSON form); 1: before that
+CHECKPOINT_FORMAT = 2
+READABLE_FORMATS = (1, 2)
 STATE_ENTRY = "sb3_trust_checkpoint.json"
-VEC_NORMALIZE_ENTRY = "vec_normalize.pkl"
+VEC_NORMALIZE_ENTRY = "vec_normalize.json"
+# format 1's statistics, and format 2's when they hold something the JSON form cannot express
+PICKLED_VEC_NORMALIZE_ENTRY = "vec_normalize.pkl"
 CHECKPOINT_NAME = re.compile(r"^checkpoint_(\d+)_steps\.zip$")
 _TEMPORARY_NAME = re.compile(r"^\.(?P<name>.+)\.\d+\.tmp$")
 DAMAGED_SUFFIX = ".damaged"
@@ -196,6 +209,50 @@ def restore_logger_values(logger: Logger, values: Mapping[str, Any]) -> None:
         logger.record(key, value, exclude=tuple(excluded) if excluded else None)
 
 
+# a VecEnv's per-reset arguments and infos: replaced by the reset that every resumption starts with
+_RESET_STATE: dict[str, Callable[[], Any]] = {"reset_infos": dict, "_seeds": lambda: None, "_options": dict}
+
+
+def vec_normalize_state(vec_normalize: VecNormalize) -> dict[str, Any]:
+    """What pickling a ``VecNormalize`` keeps (its statistics, settings and spaces; not the wrapped env), in the
+    JSON form of :func:`~sb3_trust.common.serialization.to_json_form`: ``{attribute: form}``."""
+    state = {}
+    for key, value in vec_normalize.__getstate__().items():
+        form = to_json_form(value)
+        if "unsupported" in form and key in _RESET_STATE:
+            continue
+        state[key] = form
+    return state
+
+
+def restore_vec_normalize(state: Mapping[str, Any], venv: VecEnv, *, label: str = "the checkpoint") -> VecNormalize:
+    """A ``VecNormalize`` around ``venv`` with the statistics of :func:`vec_normalize_state`, as unpickling it
+    and ``set_venv(venv)`` would give.
+
+    :raises SafeLoadError: for a value that the JSON form could not express (it was saved as a pickle too)
+    :raises ValueError: for a damaged state
+    """
+    if not isinstance(state, Mapping):
+        raise ValueError(f"{label} is damaged: its {VEC_NORMALIZE_ENTRY!r} entry is not a JSON object")
+    values = {}
+    for key, form in state.items():
+        try:
+            values[str(key)] = from_json_form(form)
+        except Unreadable as problem:
+            raise SafeLoadError(
+                f"{label}: the VecNormalize's {key!r} cannot be read without unpickling it: it is {problem}; {OPT_OUT}"
+            ) from None
+    if not (isinstance(values.get("observation_space"), spaces.Space) and "obs_rms" in values):
+        raise ValueError(f"{label} is damaged: its {VEC_NORMALIZE_ENTRY!r} entry holds no VecNormalize statistics")
+    vec_normalize = VecNormalize.__new__(VecNormalize)
+    vec_normalize.__setstate__(values)  # SB3's own restore of a pickled state, given the values
+    vec_normalize.set_venv(venv)
+    for key, default in _RESET_STATE.items():
+        if key not in values:
+            setattr(vec_normalize, key, [default() for _ in range(venv.num_envs)])
+    return vec_normalize
+
+
 def resume_seed(seed: int, num_timesteps: int) -> int:
     """The seed of the environments of a run with ``seed`` resumed at ``num_timesteps``: not the run's seed
     (its first episodes would be replayed), and the same at every resumption from the same step."""
@@ -212,7 +269,8 @@ class TrainingState:
     ep_info_buffer: deque | None
     ep_success_buffer: deque | None
     logger_values: dict[str, Any]
-    vec_normalize: bytes | None = field(default=None, repr=False)
+    vec_normalize: dict[str, Any] | None = field(default=None, repr=False)
+    """The ``VecNormalize`` statistics, as :func:`vec_normalize_state` (a copy: they change as the env steps)."""
 
     @classmethod
     def capture(cls, model: BaseAlgorithm) -> TrainingState:
@@ -224,7 +282,7 @@ class TrainingState:
             ep_info_buffer=_copy_deque(model.ep_info_buffer),
             ep_success_buffer=_copy_deque(model.ep_success_buffer),
             logger_values=logger_values(logger) if logger is not None else {},
-            vec_normalize=pickle.dumps(vec_normalize) if vec_normalize is not None else None,
+            vec_normalize=vec_normalize_state(vec_normalize) if vec_normalize is not None else None,
         )
 
 
@@ -264,6 +322,7 @@ def save_checkpoint(
     buffer = io.BytesIO()
     try:
         model.save(buffer)
+        add_json_form(model, buffer)  # sb3-trust's save has written it; SB3's algorithms' have not
     finally:
         for name, value in current.items():
             setattr(model, name, value)
@@ -283,7 +342,10 @@ def save_checkpoint(
     with zipfile.ZipFile(buffer, mode="a", compression=zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(STATE_ENTRY, json.dumps(record))
         if state.vec_normalize is not None:
-            archive.writestr(VEC_NORMALIZE_ENTRY, state.vec_normalize)
+            archive.writestr(VEC_NORMALIZE_ENTRY, json.dumps(state.vec_normalize))
+            if any("unsupported" in form for form in state.vec_normalize.values()):
+                # for trust_pickles=True: the safe loader names what it cannot read
+                archive.writestr(PICKLED_VEC_NORMALIZE_ENTRY, pickle.dumps(model.get_vec_normalize_env()))
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = checkpoint_path(folder, state.num_timesteps)
@@ -322,9 +384,12 @@ def read_checkpoint_state(path: str | Path) -> dict[str, Any]:
             state = json.loads(archive.read(STATE_ENTRY))
         except (UnicodeDecodeError, json.JSONDecodeError) as error:
             raise ValueError(f"{path} is damaged: its {STATE_ENTRY} entry is not JSON") from error
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+    if not isinstance(state, dict) or state.get("format") not in READABLE_FORMATS:
         found = state.get("format") if isinstance(state, dict) else None
-        raise ValueError(f"{path} is a checkpoint of format {found!r}; this sb3-trust reads format {CHECKPOINT_FORMAT}")
+        raise ValueError(
+            f"{path} is a checkpoint of format {found!r}; this sb3-trust reads formats "
+            f"{', '.join(map(str, READABLE_FORMATS))}"
+        )
     match = CHECKPOINT_NAME.match(path.name)
     if match is not None and int(match[1]) != state.get("num_timesteps"):
         raise ValueError(f"{path} holds step {state.get('num_timesteps')}, not the step in its name")
@@ -383,6 +448,7 @@ def load_checkpoint(
     *,
     device: th.device | str = "auto",
     algo_class: type[BaseAlgorithm] | None = None,
+    trust_pickles: bool = False,
 ) -> Checkpoint:
     """Load a checkpoint, or the newest complete one in a folder, to continue training on ``env``.
 
@@ -397,9 +463,15 @@ def load_checkpoint(
             callback=ResumableCheckpointCallback("checkpoints/", save_every=10_000),
         )
 
-    :param algo_class: the model's class (default: the one recorded in the checkpoint)
+    Nothing is unpickled (:mod:`sb3_trust.common.safe_load`) unless ``trust_pickles=True``, which reads the
+    checkpoint as SB3's ``load`` and ``pickle`` do: only for files you trust, such as checkpoints of format 1
+    (an earlier sb3-trust), which the safe path refuses.
+
+    :param algo_class: the model's class (default: the one recorded in the checkpoint; on the safe path, only a
+        class of a module already imported)
     :raises FileNotFoundError: for a missing path
     :raises ValueError: if ``source`` is not a complete checkpoint, or a folder without one
+    :raises SafeLoadError: (a ``ValueError``) for a checkpoint that cannot be read without unpickling
     """
     path = Path(source)
     if path.is_dir():
@@ -412,19 +484,39 @@ def load_checkpoint(
     elif not path.exists():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
     state = read_checkpoint_state(path)
-    algo_class = algo_class or _algorithm_class(state.get("algorithm", ""), path)
-    if env is not None:
-        with zipfile.ZipFile(path) as archive:
-            statistics = archive.read(VEC_NORMALIZE_ENTRY) if VEC_NORMALIZE_ENTRY in archive.namelist() else None
-        if statistics is not None:
-            if not isinstance(env, VecEnv) or isinstance(env, VecNormalize):
-                raise ValueError(
-                    f"{path} holds VecNormalize statistics: pass a VecEnv without VecNormalize (it is restored)"
-                )
-            vec_normalize = pickle.loads(statistics)
+    with zipfile.ZipFile(path) as archive:
+        names = archive.namelist()
+        if state["format"] == 1 and not trust_pickles:
+            pickled = (
+                f"its {PICKLED_VEC_NORMALIZE_ENTRY!r} entry"
+                if PICKLED_VEC_NORMALIZE_ENTRY in names
+                else "the episode buffers in its 'data' entry"
+            )
+            raise SafeLoadError(
+                f"{path} is a checkpoint of format 1 (an earlier sb3-trust), which pickles its training state "
+                f"({pickled}); the safe loader does not read it: {OPT_OUT}"
+            )
+        entry = VEC_NORMALIZE_ENTRY if VEC_NORMALIZE_ENTRY in names else None
+        if trust_pickles and PICKLED_VEC_NORMALIZE_ENTRY in names:
+            entry = PICKLED_VEC_NORMALIZE_ENTRY
+        statistics = archive.read(entry) if entry is not None and env is not None else None
+    algo_class = algo_class or _algorithm_class(state.get("algorithm", ""), path, trust_pickles=trust_pickles)
+    if statistics is not None:
+        if not isinstance(env, VecEnv) or isinstance(env, VecNormalize):
+            raise ValueError(
+                f"{path} holds VecNormalize statistics: pass a VecEnv without VecNormalize (it is restored)"
+            )
+        if entry == PICKLED_VEC_NORMALIZE_ENTRY:
+            vec_normalize = pickle.loads(statistics)  # trust_pickles=True: the caller trusts the file
             vec_normalize.set_venv(env)
-            env = vec_normalize
-    model = algo_class.load(path, env=env, device=device)
+        else:
+            try:
+                form = json.loads(statistics)
+            except (UnicodeDecodeError, json.JSONDecodeError) as error:
+                raise ValueError(f"{path} is damaged: its {VEC_NORMALIZE_ENTRY!r} entry is not JSON") from error
+            vec_normalize = restore_vec_normalize(form, env, label=str(path))
+        env = vec_normalize
+    model = load_model(algo_class, path, env=env, device=device, trust_pickles=trust_pickles)
     if env is not None:
         restore_rng_state(state["rng"], model)
         if model.seed is not None:
@@ -439,13 +531,18 @@ def load_checkpoint(
     )
 
 
-def _algorithm_class(name: str, path: Path) -> type[BaseAlgorithm]:
+def _algorithm_class(name: str, path: Path, *, trust_pickles: bool = False) -> type[BaseAlgorithm]:
     module_name, _, qualname = name.partition(":")
     found: Any = None
-    with contextlib.suppress(ImportError):
-        found = importlib.import_module(module_name)
-        for part in qualname.split("."):
-            found = getattr(found, part, None)
+    if trust_pickles:
+        with contextlib.suppress(ImportError):
+            found = importlib.import_module(module_name)
+    else:
+        # a name read from the file is not imported (an import runs the module's code): only classes of modules
+        # already loaded, as sb3-trust's, SB3's and any the caller imported are
+        found = sys.modules.get(module_name)
+    for part in qualname.split("."):
+        found = getattr(found, part, None)
     if not (isinstance(found, type) and issubclass(found, BaseAlgorithm)):
         raise ValueError(f"{path} records the algorithm {name!r}, which cannot be imported here; pass algo_class")
     return found
@@ -669,5 +766,7 @@ __all__ = [
     "read_checkpoint_state",
     "remove_temporaries",
     "restore_logger_values",
+    "restore_vec_normalize",
     "resume_seed",
+    "vec_normalize_state",
 ]

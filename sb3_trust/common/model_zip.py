@@ -1,10 +1,11 @@
-"""Checks of a model zip before Stable-Baselines3 (SB3) unpickles it: one clear error, not a deep traceback.
+"""Checks of a model zip before it is loaded: one clear error, not a deep traceback.
 
 SB3's ``load`` trusts its input: a truncated file fails inside :mod:`zipfile`, a zip without SB3's ``data``
 entry with ``assert``, a class that no longer imports with a ``KeyError`` far from the cause, and a zip of
 another algorithm may even load, with the wrong update rule. :func:`check_model_zip` reads the zip's table of
-contents, checksums and ``data`` JSON (without unpickling anything but the policy class and the spaces) and
-raises :class:`FileNotFoundError` or :class:`ValueError` with one line naming the file and what is wrong.
+contents, checksums and ``data`` JSON and raises :class:`FileNotFoundError` or :class:`ValueError` with one
+line naming the file and what is wrong. It unpickles nothing, unless asked to try the policy class and the
+spaces that SB3's ``load`` will unpickle (``trust_pickles=True``).
 """
 
 from __future__ import annotations
@@ -149,11 +150,14 @@ def check_model_zip(
     algorithm: str | None = None,
     custom_objects: Mapping[str, Any] | None = None,
     name: str | None = None,
+    trust_pickles: bool = False,
 ) -> dict[str, Any]:
     """Check that ``source`` is an SB3 zip of an on-policy model that SB3's ``load`` can read.
 
     :param algorithm: ``trpo``, ``ppo`` or ``a2c``: the zip must hold a model of this algorithm
     :param custom_objects: as SB3's ``load``: entries given here are not read from the zip
+    :param trust_pickles: also unpickle the policy class and the spaces (SB3's ``load`` will), so that one that
+        no longer imports is reported here; without it nothing is unpickled (the safe loader reports its own)
     :return: the zip's ``data`` JSON (not unpickled)
     :raises FileNotFoundError: for a missing file
     :raises ValueError: naming the file and the problem
@@ -173,7 +177,7 @@ def check_model_zip(
         raise ValueError(
             f"{label} holds a {found.upper()} model, not {algorithm.upper()}: load it with {found.upper()}.load"
         )
-    for key in _UNPICKLED_DATA:
+    for key in _UNPICKLED_DATA if trust_pickles else ():
         if key not in skipped:
             _check_unpickles(data[key], key, label)
     return data

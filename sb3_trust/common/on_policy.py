@@ -47,6 +47,7 @@ from sb3_trust.common.non_finite import (
 )
 from sb3_trust.common.optim import adam_step
 from sb3_trust.common.policies import TrustActorCriticPolicy, same_structure, structure_key
+from sb3_trust.common.safe_load import SafeLoadMixin
 from sb3_trust.common.validation import (
     MAX_SEED,
     ROLLOUT_BUFFER_ARGUMENTS,
@@ -151,8 +152,9 @@ def split_actor_critic_parameters(policy: ActorCriticPolicy) -> tuple[list[nn.Pa
     return actor, critic
 
 
-class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
-    """SB3's ``OnPolicyAlgorithm`` with sb3-trust's rollout collection; TRPO, PPO and A2C derive from it."""
+class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
+    """SB3's ``OnPolicyAlgorithm`` with sb3-trust's rollout collection and loading that never unpickles
+    (:mod:`sb3_trust.common.safe_load`); TRPO, PPO and A2C derive from it."""
 
     policy: ActorCriticPolicy
 
@@ -524,17 +526,34 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
         custom_objects: dict[str, Any] | None = None,
         print_system_info: bool = False,
         force_reset: bool = True,
+        *,
+        trust_pickles: bool = False,
         **kwargs: Any,
     ) -> SelfTrustOnPolicyAlgorithm:
-        """SB3's ``load``, after checking the zip (:func:`~sb3_trust.common.model_zip.check_model_zip`): a
-        missing file raises :class:`FileNotFoundError`; a truncated, damaged or foreign file, a zip of another
-        algorithm or of an incompatible version raises :class:`ValueError` with one line saying which."""
+        """Load a model zip of this algorithm (sb3-trust's, or SB3's or sb3-contrib's of the same algorithm).
+
+        By default nothing in the file is unpickled, so loading it cannot run code from it
+        (:mod:`sb3_trust.common.safe_load`); ``trust_pickles=True`` is SB3's ``load``, which unpickles the
+        zip's classes, spaces and schedules: only for files you trust that the safe path refuses (a custom
+        policy class, a callable schedule). The other arguments are SB3's.
+
+        The zip is checked first (:func:`~sb3_trust.common.model_zip.check_model_zip`): a missing file raises
+        :class:`FileNotFoundError`; a truncated, damaged or foreign file, a zip of another algorithm or of an
+        incompatible version, an item the safe path cannot read, raise :class:`ValueError` with one line
+        saying which.
+        """
         if isinstance(path, str | pathlib.Path):
             path = resolve_model_path(path)
             label = str(path)
         else:
             path, label = io.BytesIO(path.read()), "the model file"
-        check_model_zip(path, algorithm=algorithm_of_class(cls), custom_objects=custom_objects, name=label)
+        check_model_zip(
+            path,
+            algorithm=algorithm_of_class(cls),
+            custom_objects=custom_objects,
+            name=label,
+            trust_pickles=trust_pickles,
+        )
         try:
             return super().load(
                 path,
@@ -543,6 +562,7 @@ class TrustOnPolicyAlgorithm(OnPolicyAlgorithm):
                 custom_objects=custom_objects,
                 print_system_info=print_system_info,
                 force_reset=force_reset,
+                trust_pickles=trust_pickles,
                 **kwargs,
             )
         except RuntimeError as error:  # load_state_dict: names or shapes of the saved tensors differ

@@ -333,7 +333,7 @@ class TRPO(TrustOnPolicyAlgorithm):
         if isinstance(load_path_or_dict, dict):
             params = load_path_or_dict
         else:
-            _, params, _ = load_from_zip_file(load_path_or_dict, device=device)
+            _, params, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)  # tensors only
         optimizer_state = params.get("policy.optimizer")
         if isinstance(optimizer_state, dict):
             params = {**params, "policy.optimizer": self._critic_optimizer_state(optimizer_state)}

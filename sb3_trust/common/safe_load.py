@@ -1,0 +1,542 @@
+"""Loading a model zip without unpickling anything: no code from the file runs.
+
+SB3's ``BaseAlgorithm.load`` unpickles the classes, spaces and schedules that ``save`` wrote as base64
+cloudpickles into the zip's ``data`` entry, and unpickling runs whatever the file's author put there (SB3
+issue #2281, pull request #2264). :func:`safe_load` rebuilds the model as SB3's ``load`` does (construct with
+``_init_setup_model=False``, ``__dict__.update(data)``, ``_setup_model()``, ``set_parameters``) from values
+read without pickle (:mod:`sb3_trust.common.serialization`):
+
+- each pickled item of ``data`` from sb3-trust's JSON form of it, in the zip's ``sb3_trust_data.json`` entry
+  (written by :meth:`SafeLoadMixin.save`, and bound to the item by a digest of its pickle), else from the
+  readable fields SB3 writes beside the pickle: the policy class and rollout buffer class from an allowlist,
+  by module and method names; spaces from their fields, exactly, or from the ``env`` passed in (checked to
+  print as the zip's fields do) where SB3 prints them in part; schedules from ``ConstantSchedule(val=...)``
+  or ``LinearSchedule(...)``; ``policy_kwargs`` with classes by allowlisted name. A zip written elsewhere
+  loses only what SB3 rebuilds anyway: its last observation (the env is reset before training, as SB3's
+  ``load`` does with an env) and its episode-info buffers;
+- the tensors (``policy.pth``, the optimizer states, ``pytorch_variables.pth``) with
+  ``torch.load(weights_only=True)``;
+- ``custom_objects`` replace items by name, as in SB3, without reading them.
+
+What cannot be read this way (a custom policy class, a callable schedule, a space SB3 printed in part with no
+``env`` to take it from) is refused with one line naming the item and the opt-out, ``trust_pickles=True``
+(``--trust-pickles`` on the command line), which is SB3's ``load``.
+
+Any :class:`~stable_baselines3.common.base_class.BaseAlgorithm` subclass gets this ``load`` (and the ``save``
+that writes the JSON form) from :class:`SafeLoadMixin`, or calls :func:`safe_load` itself. The policy
+classes a loaded zip may name are SB3's, sb3-contrib's and sb3-trust's policies, the values of the loading
+class's ``policy_aliases``, and whatever was registered with :func:`register_safe_classes`. A new algorithm
+registers its policies by listing them in ``policy_aliases`` (they are then allowed for its own ``load``); a
+policy class meant to be passed by class, or to be loaded by other algorithms, is registered once, where it
+is defined::
+
+    # sb3_trust/a3c/policies.py
+    from sb3_trust.common.safe_load import register_safe_classes
+
+    class A3CPolicy(ActorCriticPolicy): ...
+
+    register_safe_classes(A3CPolicy)
+
+    # sb3_trust/a3c/a3c.py
+    class A3C(SafeLoadMixin, BaseAlgorithm):
+        policy_aliases = {"MlpPolicy": A3CPolicy}
+
+Register only classes whose construction from a zip's JSON arguments runs library code.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import io
+import json
+import os
+import pathlib
+import warnings
+import zipfile
+from collections.abc import Iterable, Mapping
+from typing import Any, TypeVar
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.save_util import open_path, recursive_setattr
+from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.common.utils import (
+    ConstantSchedule,
+    FloatSchedule,
+    LinearSchedule,
+    check_for_correct_spaces,
+    get_device,
+    get_system_info,
+)
+from stable_baselines3.common.vec_env.patch_gym import _convert_space
+
+from sb3_trust.common.model_zip import read_model_zip, resolve_model_path
+from sb3_trust.common.serialization import (
+    JSON_FORM_VERSION,
+    ReadSpace,
+    Unreadable,
+    class_name,
+    class_object_from_readable,
+    dict_from_readable,
+    from_json_form,
+    pickled_type,
+    register_safe_classes,
+    schedule_from_readable,
+    space_from_readable,
+    to_json_form,
+)
+
+SAFE_DATA_ENTRY = "sb3_trust_data.json"
+OPT_OUT = "if you trust the file, load it with trust_pickles=True (--trust-pickles on the command line)"
+SPACE_KEYS = ("observation_space", "action_space")
+# pickled training progress that SB3 rebuilds: the env is reset before training (as SB3's load does when
+# given an env) and the episode buffers start empty; left out of a zip that has no JSON form of them
+TRANSIENT_KEYS = ("_last_obs", "_last_original_obs", "_last_episode_starts", "ep_info_buffer", "ep_success_buffer")
+# schedules that _setup_model rebuilds from the attribute named here
+DERIVED_KEYS = {"lr_schedule": "learning_rate", "critic_lr_schedule": "critic_learning_rate"}
+_SCHEDULE_TYPES = {class_name(kind) for kind in (FloatSchedule, ConstantSchedule, LinearSchedule)} | {"function"}
+_FUNCTION_TYPES = ("function", "method", "functools.partial")
+
+SelfSafeLoad = TypeVar("SelfSafeLoad", bound="SafeLoadMixin")
+SelfAlgorithm = TypeVar("SelfAlgorithm", bound=BaseAlgorithm)
+
+
+class SafeLoadError(ValueError):
+    """An item of a model zip that the safe loader cannot read without unpickling it (one line: the file,
+    the item, why, and the opt-out)."""
+
+
+# --- reading -----------------------------------------------------------------------------------------------
+
+
+def _digest(serialized: Any) -> str:
+    return hashlib.sha256(str(serialized).encode()).hexdigest()
+
+
+def _source(path: str | pathlib.Path | io.BufferedIOBase) -> tuple[bytes, str]:
+    if isinstance(path, str | pathlib.Path):
+        resolved = resolve_model_path(path)
+        return resolved.read_bytes(), str(resolved)
+    return path.read(), "the model file"
+
+
+def _safe_items(archive: zipfile.ZipFile, label: str) -> dict[str, Any]:
+    """The items of the zip's JSON form entry (none for a zip written by SB3 or sb3-contrib)."""
+    if SAFE_DATA_ENTRY not in archive.namelist():
+        return {}
+    try:
+        entry = json.loads(archive.read(SAFE_DATA_ENTRY))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{label} is damaged: its {SAFE_DATA_ENTRY!r} entry is not JSON ({error})") from error
+    if not isinstance(entry, dict) or entry.get("format") != JSON_FORM_VERSION:
+        found = entry.get("format") if isinstance(entry, dict) else None
+        raise ValueError(
+            f"{label}: its {SAFE_DATA_ENTRY!r} entry is of format {found!r}; this sb3-trust reads format "
+            f"{JSON_FORM_VERSION}"
+        )
+    items = entry.get("items")
+    if not isinstance(items, dict) or not all(isinstance(item, dict) for item in items.values()):
+        raise ValueError(f"{label} is damaged: its {SAFE_DATA_ENTRY!r} entry holds no items")
+    return items
+
+
+def _tensors(archive: zipfile.ZipFile, device: th.device, label: str) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """The state dicts (by entry name without ``.pth``) and the PyTorch variables, read as tensors only."""
+    params: dict[str, Any] = {}
+    variables = None
+    for name in archive.namelist():
+        if os.path.splitext(name)[1] != ".pth":
+            continue
+        try:
+            loaded = th.load(io.BytesIO(archive.read(name)), map_location=device, weights_only=True)
+        except Exception as error:  # torch's weights-only unpickler refuses objects; a damaged file fails anyhow
+            reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+            raise ValueError(
+                f"{label}: its entry {name!r} is not a file of tensors only (torch.load(weights_only=True) "
+                f"refused it: {reason[:200]})"
+            ) from None
+        if not isinstance(loaded, dict):
+            raise ValueError(f"{label} is damaged: its entry {name!r} holds no dict of tensors")
+        if name in ("pytorch_variables.pth", "tensors.pth"):  # "tensors.pth" before SB3 0.9 (its PR #138)
+            variables = loaded
+        else:
+            params[os.path.splitext(name)[0]] = loaded
+    return params, variables
+
+
+def read_item(
+    key: str,
+    item: Mapping[str, Any],
+    json_form: Mapping[str, Any] | None,
+    *,
+    classes: Iterable[type] = (),
+    env_spaces: Mapping[str, spaces.Space] | None = None,
+) -> Any:
+    """One pickled item of ``data``, without unpickling it: from its JSON form when that was written for this
+    pickle, else from SB3's readable fields (see the module's docstring).
+
+    :param json_form: the item's entry in ``sb3_trust_data.json``, if any
+    :param env_spaces: the spaces of the env passed to ``load``, used where the readable fields are inexact
+    :raises Unreadable: saying what the item is
+    """
+    classes = tuple(classes)
+    if json_form is not None and json_form.get("digest") == _digest(item.get(":serialized:")):
+        try:
+            return from_json_form(json_form.get("value"), classes=classes)
+        except Unreadable:
+            pass  # an object the JSON form could not express: SB3's readable fields may still describe it
+    if key in TRANSIENT_KEYS:
+        return None
+    kind = pickled_type(item)
+    if key in SPACE_KEYS or kind.startswith(("gymnasium.spaces.", "gym.spaces.")):
+        return _space(key, space_from_readable(item), (env_spaces or {}).get(key))
+    if kind in ("abc.ABCMeta", "type"):
+        return class_object_from_readable(item, classes)
+    if kind in _SCHEDULE_TYPES:
+        return schedule_from_readable(item)
+    if kind == "dict":
+        return dict_from_readable(item, classes)
+    raise Unreadable(f"an object of type {kind}, which only its pickle describes")
+
+
+def _space(key: str, read: ReadSpace, env_space: spaces.Space | None) -> spaces.Space:
+    if read.exact and read.space is not None:
+        return read.space
+    if env_space is not None:
+        if read.matches(env_space):
+            return copy.deepcopy(env_space)
+        raise _SpaceMismatch(f"its {key!r} does not match the env's {env_space}")
+    shape = "" if read.shape is None else f" of shape {read.shape}"
+    raise Unreadable(
+        f"a {read.kind} space{shape} that SB3 writes only in part (its bounds' text is cut short or rounded); "
+        "pass the env to load (its spaces are checked against the zip's)"
+    )
+
+
+class _SpaceMismatch(Exception):
+    pass
+
+
+def read_data(
+    data_json: Mapping[str, Any],
+    json_items: Mapping[str, Any],
+    *,
+    label: str,
+    custom_objects: Mapping[str, Any] | None = None,
+    classes: Iterable[type] = (),
+    env_spaces: Mapping[str, spaces.Space] | None = None,
+    algo_class: type | None = None,
+) -> dict[str, Any]:
+    """The model's ``data``, as SB3's ``json_to_data`` gives it, without unpickling.
+
+    :param json_items: the items of the zip's ``sb3_trust_data.json`` entry
+    :param algo_class: the class loading it: a function saved in place of one of its methods (an instance's
+        ``model.train = ...``) is left out with a warning, and the class's method is used
+    :raises SafeLoadError: naming the first item that cannot be read so
+    """
+    classes = tuple(classes)
+    data: dict[str, Any] = {}
+    for key, item in data_json.items():
+        if custom_objects is not None and key in custom_objects:
+            data[key] = custom_objects[key]
+            continue
+        if not (isinstance(item, dict) and ":serialized:" in item):
+            data[key] = item
+            continue
+        try:
+            data[key] = read_item(key, item, json_items.get(key), classes=classes, env_spaces=env_spaces)
+        except _SpaceMismatch as mismatch:
+            raise ValueError(f"{label}: {mismatch}") from None
+        except Unreadable as problem:
+            if key in DERIVED_KEYS:  # rebuilt by _setup_model from DERIVED_KEYS[key]
+                continue
+            if pickled_type(item) in _FUNCTION_TYPES and callable(getattr(algo_class, key, None)):
+                warnings.warn(
+                    f"{label}: its {key!r} is a function saved in place of the method of that name, which only its "
+                    f"pickle holds; {getattr(algo_class, '__name__', 'the class')}'s own {key} is used ({OPT_OUT} "
+                    "to restore the function)",
+                    stacklevel=3,
+                )
+                continue
+            raise _refusal(label, key, item, str(problem)) from None
+    return data
+
+
+def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str) -> ValueError:
+    module = str(item.get("__module__", ""))
+    top = module.partition(".")[0]
+    if key == "policy_class" and top and _missing_module(top):
+        # the policy's module is gone: a zip of another version of sb3-trust or SB3, not a question of trust
+        # (the message SB3's unpickling would give, found without importing anything)
+        return ValueError(
+            f"{label} is from an incompatible version: its 'policy_class' (defined in {module}) cannot be loaded "
+            f"here (ModuleNotFoundError: No module named {top!r})"
+        )
+    return SafeLoadError(
+        f"{label}: its {key!r} cannot be read without unpickling it: it is {problem}; pass "
+        f"custom_objects={{{key!r}: ...}}, or, {OPT_OUT}"
+    )
+
+
+def _missing_module(name: str) -> bool:
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(name) is None  # a top-level name: finding it imports nothing
+    except (ImportError, ValueError):
+        return True
+
+
+def safe_load(
+    algo_class: type[SelfAlgorithm],
+    path: str | pathlib.Path | io.BufferedIOBase,
+    env: GymEnv | None = None,
+    device: th.device | str = "auto",
+    custom_objects: dict[str, Any] | None = None,
+    print_system_info: bool = False,
+    force_reset: bool = True,
+    **kwargs: Any,
+) -> SelfAlgorithm:
+    """Load a model of ``algo_class`` (any SB3 ``BaseAlgorithm`` subclass) from a zip without unpickling, as
+    SB3's ``load`` does otherwise; the arguments are SB3's.
+
+    :raises FileNotFoundError: for a missing file
+    :raises SafeLoadError: for an item that cannot be read without unpickling (a :class:`ValueError`)
+    :raises ValueError: for a file that is not a model zip, a damaged one, an entry of more than tensors, an env
+        whose spaces differ from the model's
+    """
+    if custom_objects is not None and not isinstance(custom_objects, dict):
+        raise ValueError("custom_objects argument must be a dict or None")
+    raw, label = _source(path)
+    if print_system_info:
+        print("== CURRENT SYSTEM INFO ==")
+        get_system_info()
+    data_json, _ = read_model_zip(io.BytesIO(raw), name=label)
+    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+        if print_system_info:
+            print("== SAVED MODEL SYSTEM INFO ==")
+            if "system_info.txt" in archive.namelist():
+                print(archive.read("system_info.txt").decode(errors="replace"))
+        json_items = _safe_items(archive, label)
+        params, pytorch_variables = _tensors(archive, get_device(device), label)
+
+    verbose = (custom_objects or {}).get("verbose", data_json.get("verbose", 0))
+    if env is not None:
+        env = algo_class._wrap_env(env, verbose)
+    env_spaces = None if env is None else {"observation_space": env.observation_space, "action_space": env.action_space}
+    classes = tuple(getattr(algo_class, "policy_aliases", {}).values())
+    data = read_data(
+        data_json,
+        json_items,
+        label=label,
+        custom_objects=custom_objects,
+        classes=classes,
+        env_spaces=env_spaces,
+        algo_class=algo_class,
+    )
+    # SB3 never saves the env; one named in a file is not opened (gym.make imports the module an id names)
+    data.pop("env", None)
+
+    # from here on, SB3's BaseAlgorithm.load, step for step
+    if "policy_kwargs" in data:
+        if "device" in data["policy_kwargs"]:
+            del data["policy_kwargs"]["device"]
+        saved_net_arch = data["policy_kwargs"].get("net_arch")
+        if saved_net_arch and isinstance(saved_net_arch, list) and isinstance(saved_net_arch[0], dict):
+            data["policy_kwargs"]["net_arch"] = saved_net_arch[0]
+    if "policy_kwargs" in kwargs and kwargs["policy_kwargs"] != data["policy_kwargs"]:
+        raise ValueError(
+            f"The specified policy kwargs do not equal the stored policy kwargs."
+            f"Stored kwargs: {data['policy_kwargs']}, specified kwargs: {kwargs['policy_kwargs']}"
+        )
+    if "observation_space" not in data or "action_space" not in data:
+        raise KeyError("The observation_space and action_space were not given, can't verify new environments")
+    for key in SPACE_KEYS:
+        data[key] = _convert_space(data[key])
+    if env is not None:
+        check_for_correct_spaces(env, data["observation_space"], data["action_space"])
+        if force_reset:
+            data["_last_obs"] = None  # SB3 issue #597: the env is reset before training
+        data["n_envs"] = env.num_envs  # SB3 issue #1018
+
+    model = algo_class(  # type: ignore[call-arg]
+        policy=data["policy_class"], env=env, device=device, _init_setup_model=False
+    )
+    model.__dict__.update(data)
+    model.__dict__.update(kwargs)
+    model._setup_model()
+
+    state_dict_names, variable_names = model._get_torch_save_params()
+    unknown = sorted(set(params) - set(state_dict_names))
+    if unknown:
+        raise ValueError(f"{label}: its entry '{unknown[0]}.pth' is no part of a {algo_class.__name__} model")
+    model.set_parameters(params, exact_match=True, device=device)
+    for name, value in (pytorch_variables or {}).items():
+        if value is None:  # SB3: a variable its algorithm does not use (SAC's fixed entropy coefficient)
+            continue
+        if name not in variable_names or not isinstance(value, th.Tensor):
+            raise ValueError(
+                f"{label}: its 'pytorch_variables.pth' holds {name!r}, which a {algo_class.__name__} lacks"
+            )
+        # the data attribute, so that optimizers keep their references (SB3 issue #391)
+        recursive_setattr(model, f"{name}.data", value.data)
+    if model.use_sde:
+        model.policy.reset_noise()  # type: ignore[operator]
+    return model
+
+
+def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseAlgorithm]) -> dict[str, spaces.Space]:
+    """The spaces of ``env`` for the zip's spaces that the safe loader cannot read exactly on their own, checked
+    to print as the zip's readable fields do, as ``custom_objects`` for ``load(path, custom_objects=...)``:
+    for loading a model to act in ``env`` without handing ``env`` to ``load`` (which reseeds it with the
+    model's seed). Empty when the zip's spaces are exact.
+
+    :raises ValueError: if a space of ``env`` does not match the zip's, or the zip is not a model zip
+    """
+    raw, label = _source(path)
+    data_json, _ = read_model_zip(io.BytesIO(raw), name=label)
+    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+        json_items = _safe_items(archive, label)
+    wrapped = algo_class._wrap_env(env, 0)
+    found: dict[str, spaces.Space] = {}
+    for key in SPACE_KEYS:
+        item = data_json.get(key)
+        if not (isinstance(item, dict) and ":serialized:" in item):
+            continue
+        try:
+            read_item(key, item, json_items.get(key))
+        except Unreadable:
+            env_space = getattr(wrapped, key)
+            try:
+                found[key] = read_item(key, item, json_items.get(key), env_spaces={key: env_space})
+            except _SpaceMismatch as mismatch:
+                raise ValueError(f"{label}: {mismatch}") from None
+            except Unreadable:
+                continue  # not a space at all: load says so
+        except _SpaceMismatch:
+            continue
+    return found
+
+
+# --- writing -----------------------------------------------------------------------------------------------
+
+
+def add_json_form(model: BaseAlgorithm, buffer: io.BytesIO) -> None:
+    """Add the JSON form of every item SB3 pickled into the ``data`` of the model zip in ``buffer`` (what
+    ``model.save(buffer)`` wrote), as the entry ``sb3_trust_data.json``; a no-op if it is there already."""
+    buffer.seek(0)
+    with zipfile.ZipFile(buffer) as archive:
+        if SAFE_DATA_ENTRY in archive.namelist():
+            return
+        data = json.loads(archive.read("data"))
+    classes = tuple(getattr(model, "policy_aliases", {}).values())
+    attributes = vars(model)
+    items = {
+        key: {"digest": _digest(item[":serialized:"]), "value": to_json_form(attributes.get(key), classes=classes)}
+        for key, item in data.items()
+        if isinstance(item, dict) and ":serialized:" in item and key in attributes
+    }
+    with zipfile.ZipFile(buffer, mode="a", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(SAFE_DATA_ENTRY, json.dumps({"format": JSON_FORM_VERSION, "items": items}))
+
+
+class SafeLoadMixin(BaseAlgorithm):
+    """``load`` without unpickling (:func:`safe_load`) unless ``trust_pickles=True``, and a ``save`` that
+    writes the JSON form the safe loader restores fully. Put it first among an algorithm's bases::
+
+        class A3C(SafeLoadMixin, BaseAlgorithm): ...
+
+    The policy classes of the algorithm's ``policy_aliases`` are allowed to its ``load``; see
+    :mod:`sb3_trust.common.safe_load` for registering others.
+    """
+
+    @classmethod
+    def load(
+        cls: type[SelfSafeLoad],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        *,
+        trust_pickles: bool = False,
+        **kwargs: Any,
+    ) -> SelfSafeLoad:
+        """Load a model from a zip. By default nothing in the file is unpickled (:func:`safe_load`): the file
+        cannot run code here. ``trust_pickles=True`` is SB3's ``load``, which unpickles the classes, spaces and
+        schedules in the zip: only for files you trust, when the safe path refuses one (a custom policy class,
+        a callable schedule). The other arguments are SB3's.
+
+        :raises SafeLoadError: (a ``ValueError``) naming an item the safe path cannot read
+        """
+        if trust_pickles:
+            return super().load(
+                path,
+                env=env,
+                device=device,
+                custom_objects=custom_objects,
+                print_system_info=print_system_info,
+                force_reset=force_reset,
+                **kwargs,
+            )
+        return safe_load(
+            cls,
+            path,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
+
+    def save(
+        self,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        exclude: Iterable[str] | None = None,
+        include: Iterable[str] | None = None,
+    ) -> None:
+        """SB3's ``save``, plus the entry ``sb3_trust_data.json``: the JSON form of each item SB3 pickles."""
+        buffer = io.BytesIO()
+        super().save(buffer, exclude=exclude, include=include)
+        add_json_form(self, buffer)
+        file = open_path(path, "w", verbose=0, suffix="zip")  # SB3's handling of the path: suffix, folders
+        try:
+            file.write(buffer.getvalue())
+        finally:
+            if isinstance(path, str | pathlib.Path):
+                file.close()
+
+
+def load_model(
+    algo_class: type[SelfAlgorithm],
+    path: str | pathlib.Path | io.BufferedIOBase,
+    *,
+    trust_pickles: bool = False,
+    **kwargs: Any,
+) -> SelfAlgorithm:
+    """``algo_class.load(path, **kwargs)`` on the safe path (or SB3's, ``trust_pickles=True``), also for
+    algorithms that do not take ``trust_pickles`` (SB3's and sb3-contrib's own)."""
+    if issubclass(algo_class, SafeLoadMixin):
+        return algo_class.load(path, trust_pickles=trust_pickles, **kwargs)
+    if trust_pickles:
+        return algo_class.load(path, **kwargs)
+    return safe_load(algo_class, path, **kwargs)
+
+
+__all__ = [
+    "OPT_OUT",
+    "SAFE_DATA_ENTRY",
+    "SafeLoadError",
+    "SafeLoadMixin",
+    "add_json_form",
+    "env_spaces_for",
+    "load_model",
+    "read_data",
+    "read_item",
+    "register_safe_classes",
+    "safe_load",
+]
