@@ -84,3 +84,20 @@ def add_overrides_argument(parser: argparse.ArgumentParser, help: str) -> None:
         metavar="KEY=VALUE",
         help=help,
     )
+
+
+def add_trust_pickles_argument(parser: argparse.ArgumentParser, *, reads: str) -> None:
+    """``--trust-pickles``: load model zips as SB3 does, unpickling their classes, spaces and schedules
+    (by default nothing in a zip is unpickled: see :mod:`sb3_trust.common.safe_load`).
+
+    :param reads: what the command reads, for the help text
+    """
+    parser.add_argument(
+        "--trust-pickles",
+        action="store_true",
+        help=(
+            f"read {reads} as SB3 does, unpickling its classes, spaces and schedules, which can run any code the "
+            "file holds: only for trusted files that the default, safe loading refuses (a custom policy class, a "
+            "callable schedule, a checkpoint of an earlier sb3-trust)"
+        ),
+    )

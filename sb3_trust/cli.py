@@ -22,6 +22,7 @@ import torch as th
 from sb3_trust.arguments import (
     Parser,
     add_overrides_argument,
+    add_trust_pickles_argument,
     non_empty,
     positive_int,
     seed,
@@ -124,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     train_parser.add_argument("--device", default="auto", type=torch_device, help="torch device (cpu, cuda, auto)")
+    add_trust_pickles_argument(train_parser, reads="--resume's checkpoint or model.zip")
     train_parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
     train_parser.add_argument("--log-stdout", action="store_true", help="print SB3's log table after each update")
     train_parser.set_defaults(handler=_train)
@@ -147,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--algo", choices=list(ALGORITHMS), help="the zip's algorithm, when it cannot be told from the zip"
     )
     eval_parser.add_argument("--device", default="auto", type=torch_device, help="torch device (cpu, cuda, auto)")
+    add_trust_pickles_argument(eval_parser, reads="MODEL_ZIP")
     eval_parser.set_defaults(handler=_eval)
 
     tune_parser = commands.add_parser(
@@ -200,6 +203,7 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
                 n_eval_episodes=args.n_eval_episodes,
                 checkpoint_every=args.checkpoint_every,
                 keep_checkpoints=args.keep_checkpoints,
+                trust_pickles=args.trust_pickles,
             )
         else:
             missing = [option for option in ("--algo", "--env") if getattr(args, option[2:]) is None]
@@ -286,6 +290,7 @@ def _eval(args: argparse.Namespace, argv: Sequence[str]) -> int:
         seed=args.seed,
         deterministic=args.deterministic,
         device=args.device,
+        trust_pickles=args.trust_pickles,
     )
     result = report.result
     if args.json:

@@ -58,6 +58,7 @@ from sb3_trust.common.checkpoints import (
 )
 from sb3_trust.common.model_zip import check_model_zip, read_model_zip
 from sb3_trust.common.model_zip import detect_algorithm as _detect_algorithm
+from sb3_trust.common.safe_load import env_spaces_for
 from sb3_trust.common.validation import check_rollout_size
 from sb3_trust.common.vec_env import LeanDummyVecEnv
 from sb3_trust.config import (
@@ -451,9 +452,14 @@ def resume(
     n_eval_episodes: int | None = None,
     checkpoint_every: int | None = None,
     keep_checkpoints: int | None = None,
+    trust_pickles: bool = False,
 ) -> TrainResult:
     """Continue the run that :func:`train` wrote into ``output`` from its newest complete checkpoint, to the
     step count it would have reached without the interruption, and write its outputs.
+
+    The checkpoint (or ``model.zip``) is read without unpickling anything (:mod:`sb3_trust.common.safe_load`);
+    ``trust_pickles=True`` reads it as SB3 does, for a run of an earlier sb3-trust whose checkpoints pickle
+    their state, when its files are trusted.
 
     The run's settings are read from ``output`` (``config.yml`` and the checkpoint); ``n_eval_episodes``,
     ``checkpoint_every`` and ``keep_checkpoints`` default to the run's own. ``progress.csv``, ``episodes.csv``
@@ -472,7 +478,14 @@ def resume(
     remove_temporaries(folder, lambda name: name in ("model.zip", "evaluation.json", "progress.csv", "episodes.csv"))
     model_path = folder / "model.zip"
     if model_path.is_file():
-        return _finish_from_model(folder, model_path, command=command, device=device, n_eval_episodes=n_eval_episodes)
+        return _finish_from_model(
+            folder,
+            model_path,
+            command=command,
+            device=device,
+            n_eval_episodes=n_eval_episodes,
+            trust_pickles=trust_pickles,
+        )
 
     skipped: list[tuple[Path, str]] = []
     path = latest_checkpoint(folder / CHECKPOINT_FOLDER, skipped=skipped)
@@ -499,7 +512,9 @@ def resume(
 
     env = make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
     try:
-        checkpoint = load_checkpoint(path, env=env, device=device, algo_class=ALGORITHMS[run.algo])
+        checkpoint = load_checkpoint(
+            path, env=env, device=device, algo_class=ALGORITHMS[run.algo], trust_pickles=trust_pickles
+        )
     except ValueError as error:
         env.close()
         raise BadInput(f"--resume {folder}: {error}") from error
@@ -612,7 +627,13 @@ def save_model(model: BaseAlgorithm, path: Path) -> None:
 
 
 def _finish_from_model(
-    folder: Path, model_path: Path, *, command: str, device: str, n_eval_episodes: int | None
+    folder: Path,
+    model_path: Path,
+    *,
+    command: str,
+    device: str,
+    n_eval_episodes: int | None,
+    trust_pickles: bool = False,
 ) -> TrainResult:
     """Resume a run whose training finished (``model.zip`` is written): write what is missing of its outputs."""
     try:
@@ -623,7 +644,7 @@ def _finish_from_model(
     if algo is None or algo not in ALGORITHMS:
         raise BadInput(f"--resume {folder}: cannot tell the algorithm of {model_path}")
     try:
-        model = ALGORITHMS[algo].load(model_path, device=device)
+        model = ALGORITHMS[algo].load(model_path, device=device, trust_pickles=trust_pickles)
     except ValueError as error:
         raise BadInput(f"--resume {folder}: {error}") from error
     run = _recorded_run(folder, algo=algo, seed=model.seed)
@@ -936,12 +957,15 @@ def evaluate_zip(
     seed: int | None = None,
     deterministic: bool = True,
     device: str = "auto",
+    trust_pickles: bool = False,
 ) -> ZipEvaluation:
     """Evaluate a model zip of sb3-trust's, SB3's or sb3-contrib's TRPO, PPO or A2C.
 
     The algorithm is told from the zip (``algo`` must agree with it; it is needed only when the zip does not
     tell), the environment defaults to the one in ``config.yml`` beside the zip (or in the run folder of a
-    checkpoint).
+    checkpoint). The zip is read without unpickling anything (:mod:`sb3_trust.common.safe_load`; spaces that SB3
+    writes only in part are taken from the environment, checked against the zip); ``trust_pickles=True``
+    loads it as SB3 does, for a trusted zip that needs it (a custom policy class, a callable schedule).
 
     :raises BadInput: for a missing or foreign file, an algorithm other than ``algo``, an unknown environment,
         or an environment whose spaces differ from the model's
@@ -969,7 +993,11 @@ def evaluate_zip(
     try:
         # loaded without the env: SB3's load(env=...) would reseed it with the model's training seed
         try:
-            model = ALGORITHMS[algo].load(path, device=device)
+            # the env's spaces stand in for those the zip writes only in part (checked to print as it does)
+            spaces_of_env = None if trust_pickles else env_spaces_for(path, env, ALGORITHMS[algo]) or None
+            model = ALGORITHMS[algo].load(
+                path, device=device, custom_objects=spaces_of_env, trust_pickles=trust_pickles
+            )
         except ValueError as error:  # the zip fails load's checks (an incompatible version...)
             raise BadInput(str(error)) from error
         # A zip that passes those checks but holds junk (in its data's values, say) fails in SB3's or torch's

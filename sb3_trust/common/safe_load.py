@@ -209,14 +209,15 @@ def _space(key: str, read: ReadSpace, env_space: spaces.Space | None) -> spaces.
             return copy.deepcopy(env_space)
         raise _SpaceMismatch(f"its {key!r} does not match the env's {env_space}")
     shape = "" if read.shape is None else f" of shape {read.shape}"
-    raise Unreadable(
-        f"a {read.kind} space{shape} that SB3 writes only in part (its bounds' text is cut short or rounded); "
-        "pass the env to load (its spaces are checked against the zip's)"
-    )
+    raise _NeedsEnv(f"a {read.kind} space{shape} whose bounds SB3 writes only in part (cut short, or rounded)")
 
 
 class _SpaceMismatch(Exception):
     pass
+
+
+class _NeedsEnv(Unreadable):
+    """A space the readable fields give only in part: the env passed to ``load`` can stand in for it."""
 
 
 def read_data(
@@ -260,11 +261,11 @@ def read_data(
                     stacklevel=3,
                 )
                 continue
-            raise _refusal(label, key, item, str(problem)) from None
+            raise _refusal(label, key, item, str(problem), needs_env=isinstance(problem, _NeedsEnv)) from None
     return data
 
 
-def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str) -> ValueError:
+def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str, *, needs_env: bool = False) -> ValueError:
     module = str(item.get("__module__", ""))
     top = module.partition(".")[0]
     if key == "policy_class" and top and _missing_module(top):
@@ -274,8 +275,9 @@ def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str) -> Val
             f"{label} is from an incompatible version: its 'policy_class' (defined in {module}) cannot be loaded "
             f"here (ModuleNotFoundError: No module named {top!r})"
         )
+    env = "the env to load (its spaces are checked against the zip's), or " if needs_env else ""
     return SafeLoadError(
-        f"{label}: its {key!r} cannot be read without unpickling it: it is {problem}; pass "
+        f"{label}: its {key!r} cannot be read without unpickling it: it is {problem}; pass {env}"
         f"custom_objects={{{key!r}: ...}}, or, {OPT_OUT}"
     )
 
@@ -407,16 +409,13 @@ def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseA
             continue
         try:
             read_item(key, item, json_items.get(key))
-        except Unreadable:
-            env_space = getattr(wrapped, key)
+        except _NeedsEnv:
             try:
-                found[key] = read_item(key, item, json_items.get(key), env_spaces={key: env_space})
+                found[key] = read_item(key, item, json_items.get(key), env_spaces={key: getattr(wrapped, key)})
             except _SpaceMismatch as mismatch:
                 raise ValueError(f"{label}: {mismatch}") from None
-            except Unreadable:
-                continue  # not a space at all: load says so
-        except _SpaceMismatch:
-            continue
+        except Unreadable:
+            continue  # not a space that the env can stand in for: load says what it is
     return found
 
 

@@ -129,6 +129,8 @@ register_safe_classes(
     *_own_classes(trust_policies, policies.BasePolicy),
     buffers.RolloutBuffer,
     buffers.DictRolloutBuffer,
+    buffers.ReplayBuffer,
+    buffers.DictReplayBuffer,
     torch_layers.FlattenExtractor,
     torch_layers.NatureCNN,
     torch_layers.CombinedExtractor,
@@ -846,6 +848,9 @@ def dict_from_readable(item: Mapping[str, Any], classes: Iterable[type] = ()) ->
         printed by its repr: only the pickle tells)
     """
     classes = tuple(classes)
+    if not set(item) - {":type:", ":serialized:"}:
+        # SB3 pickles a dict only when an item of it is not JSON, and writes every item beside the pickle
+        raise Unreadable("a dict whose items only its pickle holds")
     result: dict[str, Any] = {}
     for key, value in item.items():
         if key in (":type:", ":serialized:"):

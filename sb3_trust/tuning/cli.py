@@ -17,6 +17,7 @@ from rich.console import Console
 from sb3_trust.arguments import (
     Parser,
     add_overrides_argument,
+    add_trust_pickles_argument,
     non_empty,
     non_negative_int,
     positive_int,
@@ -129,6 +130,10 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         help="a running trial's heartbeat; one silent for 3 intervals (its worker died) is retried (default 60)",
     )
     parser.add_argument("--device", default="auto", type=torch_device, help="torch device (cpu, cuda, auto)")
+    # the command-line contract: every command that could read a model zip takes the opt-out. The tuner reads
+    # none today (each trial trains from scratch through sb3_trust.training); a warm start from a zip would
+    # pass args.trust_pickles to sb3_trust.common.safe_load.load_model
+    add_trust_pickles_argument(parser, reads="any model zip (the tuner reads none: its trials train from scratch)")
     parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
 
