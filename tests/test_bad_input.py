@@ -47,6 +47,7 @@ import torch as th
 import yaml
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from stable_baselines3 import PPO as SB3PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.torch_layers import CombinedExtractor, FlattenExtractor
@@ -55,6 +56,7 @@ from torch import nn
 from sb3_trust import A2C, PPO, TRPO
 from sb3_trust.cli import main
 from sb3_trust.common.policies import TrustActorCriticPolicy
+from sb3_trust.common.safe_load import SAFE_DATA_ENTRY
 from sb3_trust.common.validation import FLOAT32_MAX, MAX_SEED, accepted_keywords
 from sb3_trust.config import ACTIVATIONS, META_KEYS, NOT_HYPERPARAMETERS, format_python_literal, linear_schedule
 from sb3_trust.presets import PRESETS
@@ -597,6 +599,11 @@ def workdir(tmp_path_factory) -> Path:
     (root / "model").mkdir()
     model.save(root / "model" / "model.zip")
     (root / "model" / "config.yml").write_text("CartPole-v1:\n  n_steps: 16\n")
+    # a zip of SB3's PPO, after some training (its data pickles the last observation, the episode buffers): the
+    # safe path reads it from SB3's readable fields alone
+    (root / "sb3_model").mkdir()
+    foreign = SB3PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, policy_kwargs={"activation_fn": nn.ReLU})
+    foreign.learn(32).save(root / "sb3_model" / "model.zip")
     (root / "empty.zip").write_bytes(b"")
     (root / "folder.zip").mkdir()
     return root
@@ -921,6 +928,71 @@ def test_eval_of_a_damaged_zip_fails_cleanly_or_works(workdir, how, seed):
         assert len(lines) == 1, lines
         assert lines[0].startswith("sb3-trust: error: ")
         assert out == ""
+
+
+# what the safe loader reads in place of the pickles: sb3-trust's JSON form of each pickled item, and SB3's readable
+# fields beside it; junk in either must give a loaded model or one line, as any other damage
+JUNK_FORMS = [
+    None, "junk", 3, {}, {"value": [1]}, {"class": "os.system"}, {"class": "builtins.eval"}, {"tuple": 5},
+    {"array": {"dtype": "|O", "shape": [1], "data": ""}}, {"array": {"dtype": "<f4", "shape": [10**9], "data": ""}},
+    {"scalar": {"dtype": "<f8", "shape": [], "data": "AAAA"}}, {"space": {"type": "Box", "low": None}},
+    {"space": {"type": "Tuple", "np_random": None}}, {"schedule": {"type": "function"}}, {"dict": [[1]]},
+    {"object": {"class": "os.system", "state": {"value": 1}}}, {"deque": {"items": [], "maxlen": "x"}},
+    {"generator": {"bit_generator": "Evil"}}, {"unsupported": "a function (evil)"}, {"list": [{"class": "x.Y"}]},
+]  # fmt: skip
+JUNK_FIELDS = [
+    None, "junk", -1, 0, [1, 2], [10**12], {"a": 1}, 10**6, 1.5, True, "[1. 2.]", "[-1. ... 1.]", "float99", "O",
+    "<class 'os.system'>", "<function Evil.run at 0x1>", "ConstantSchedule(val=__import__('os'))", "{'a': <class 'x'>}",
+    "LinearSchedule(start=1, end=0)", "{'observation': Box(-inf, inf, (3,), float64)", "Dict('a': Discrete(2))",
+]  # fmt: skip
+
+
+def damaged_for_the_safe_path(source: Path, target: Path, how: str, rng: random.Random) -> None:
+    with zipfile.ZipFile(source) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    data = json.loads(entries["data"])
+    key = rng.choice(sorted(k for k, item in data.items() if isinstance(item, dict) and ":serialized:" in item))
+    if how == "garble the JSON form" and SAFE_DATA_ENTRY in entries:
+        form = json.loads(entries[SAFE_DATA_ENTRY])
+        form["items"][key]["value"] = rng.choice(JUNK_FORMS)  # its digest still names the pickle
+        entries[SAFE_DATA_ENTRY] = json.dumps(form).encode()
+    else:  # a readable field, with the JSON form gone (as in a zip written by SB3)
+        entries.pop(SAFE_DATA_ENTRY, None)
+        field = rng.choice(sorted(name for name in data[key] if name != ":serialized:"))
+        data[key][field] = rng.choice(JUNK_FIELDS)
+        entries["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(target, "w") as archive:
+        for entry, content in entries.items():
+            archive.writestr(entry, content)
+
+
+@bulk(60)
+@given(
+    how=st.sampled_from(["garble the JSON form", "junk readable field"]),
+    source=st.sampled_from(["model", "sb3_model"]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_junk_where_the_safe_loader_reads_fails_cleanly_or_works(workdir, how, source, seed):
+    """In Python: a model or a one-line ValueError (never another exception); on the command line: exit status 0,
+    or 2 with one line."""
+    target = workdir / f"damaged_{next(_example)}.zip"
+    damaged_for_the_safe_path(workdir / source / "model.zip", target, how, random.Random(seed))
+    message = None
+    try:
+        PPO.load(target)
+    except ValueError as error:
+        message = str(error)
+    if message is not None:
+        assert "\n" not in message
+        assert message.startswith(str(target)), message
+    status, out, err = run_main(["eval", str(target), "--env", "CartPole-v1", "--n-episodes", "1", "--json"])
+    assert "Traceback" not in out + err
+    if status == 0:
+        assert json.loads(out)["n_episodes"] == 1
+    else:
+        assert status == 2, err
+        assert len(err.splitlines()) == 1, err
+        assert err.startswith("sb3-trust: error: ")
 
 
 EVAL_OPTIONS: dict[str, st.SearchStrategy] = {

@@ -10,6 +10,7 @@ import csv
 import json
 import math
 import os
+import pickle
 import random
 import re
 import signal
@@ -21,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import cloudpickle
 import numpy as np
 import pytest
 import torch as th
@@ -32,7 +34,9 @@ from sb3_trust import PPO, TRPO
 from sb3_trust.cli import main
 from sb3_trust.common.checkpoints import (
     DAMAGED_SUFFIX,
+    PICKLED_VEC_NORMALIZE_ENTRY,
     STATE_ENTRY,
+    VEC_NORMALIZE_ENTRY,
     ResumableCheckpointCallback,
     TrainingInterrupted,
     checkpoint_problem,
@@ -40,8 +44,10 @@ from sb3_trust.common.checkpoints import (
     list_checkpoints,
     load_checkpoint,
     read_checkpoint_state,
+    restore_vec_normalize,
     rng_state,
 )
+from sb3_trust.common.safe_load import SAFE_DATA_ENTRY, SafeLoadError
 
 N_ENVS, N_STEPS = 2, 32
 ROLLOUT = N_ENVS * N_STEPS  # steps per update
@@ -153,6 +159,131 @@ def test_vec_normalize_statistics_are_saved_and_restored(tmp_path):
     np.testing.assert_array_equal(restored.obs_rms.var, live.var)
     with pytest.raises(ValueError, match="pass a VecEnv without VecNormalize"):
         load_checkpoint(tmp_path, env=VecNormalize(cartpole()))
+
+
+# --- nothing pickled: checkpoints load on the safe path (issue 14) -----------------------------------------------
+
+
+@pytest.fixture
+def no_unpickling(monkeypatch):
+    """pickle, cloudpickle and a torch.load without weights_only=True fail if called."""
+
+    def refuse(*args: Any, **kwargs: Any) -> Any:
+        raise AssertionError("unpickled")
+
+    load = th.load
+
+    def weights_only(*args: Any, **kwargs: Any) -> Any:
+        assert kwargs.get("weights_only") is True
+        return load(*args, **kwargs)
+
+    for module, name in ((pickle, "loads"), (pickle, "load"), (cloudpickle, "loads")):
+        monkeypatch.setattr(module, name, refuse)
+    monkeypatch.setattr(th, "load", weights_only)
+
+
+def vec_normalized_run(folder: Path) -> Path:
+    """A run with VecNormalize, stopped after 3 updates of 10; its checkpoint of step 192."""
+    env = VecNormalize(cartpole())
+    probe = Probe(at_step=3 * ROLLOUT + 6, action=lambda: os.kill(os.getpid(), signal.SIGINT))
+    with pytest.raises(TrainingInterrupted) as raised:
+        small_ppo(env).learn(10 * ROLLOUT, callback=[probe, ResumableCheckpointCallback(folder)])
+    assert raised.value.checkpoint is not None
+    return raised.value.checkpoint
+
+
+def as_format_1(path: Path, target: Path) -> Path:
+    """The checkpoint as the previous sb3-trust wrote it: format 1, no JSON form of the model's pickled data, the
+    VecNormalize statistics as a pickle (of the same object: restored from the JSON, then pickled)."""
+    with zipfile.ZipFile(path) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    state = json.loads(entries[STATE_ENTRY])
+    state["format"] = 1
+    entries[STATE_ENTRY] = json.dumps(state).encode()
+    vec_normalize = restore_vec_normalize(json.loads(entries.pop(VEC_NORMALIZE_ENTRY)), cartpole())
+    vec_normalize.venv = None  # what a pickled VecNormalize holds (its __getstate__ drops the wrapped env)
+    entries[PICKLED_VEC_NORMALIZE_ENTRY] = pickle.dumps(vec_normalize)
+    del entries[SAFE_DATA_ENTRY]
+    target.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(target / path.name, "w") as archive:
+        for name, content in entries.items():
+            archive.writestr(name, content)
+    return target / path.name
+
+
+def test_a_checkpoint_pickles_nothing_and_loads_without_unpickling(tmp_path, python_sigint, no_unpickling):
+    path = vec_normalized_run(tmp_path)
+    with zipfile.ZipFile(path) as archive:
+        names = archive.namelist()
+        statistics = json.loads(archive.read(VEC_NORMALIZE_ENTRY))
+    assert not [name for name in names if name.endswith(".pkl")]
+    assert SAFE_DATA_ENTRY in names
+    assert {"obs_rms", "ret_rms", "clip_obs", "gamma", "training"} <= set(statistics)
+    checkpoint = load_checkpoint(path, env=cartpole())  # with pickle and cloudpickle refusing
+    restored = checkpoint.model.get_vec_normalize_env()
+    assert restored is not None
+    # the observations of the first reset (one per env) and of the 3 rollouts, and SB3's epsilon: 2 + 192 + 1e-4
+    assert restored.obs_rms.count == N_ENVS + 3 * ROLLOUT + 1e-4
+    episodes = list(checkpoint.model.ep_info_buffer)  # the episode buffers too: CartPole pays 1 per step
+    assert episodes
+    assert all(episode["r"] == episode["l"] for episode in episodes)
+
+
+def test_a_safe_resumption_equals_the_pickled_one(tmp_path, python_sigint):
+    """From the same state, saved as this sb3-trust writes it and as the previous one wrote it (format 1, read by
+    unpickling as before): the resumed runs end with the same parameters and VecNormalize statistics."""
+    path = vec_normalized_run(tmp_path / "run")
+    old = as_format_1(path, tmp_path / "old")
+    finals = []
+    for checkpoint_path, trust_pickles in ((path, False), (old, True)):
+        checkpoint = load_checkpoint(checkpoint_path, env=cartpole(), trust_pickles=trust_pickles)
+        model = checkpoint.model
+        model.learn(checkpoint.remaining_timesteps, reset_num_timesteps=False)
+        assert model.num_timesteps == 10 * ROLLOUT
+        statistics = model.get_vec_normalize_env()
+        assert statistics is not None
+        finals.append((policy_state(model), optimizer_moments(model), statistics.obs_rms.mean, statistics.ret_rms.var))
+    assert tensors_equal(finals[0][0], finals[1][0])
+    assert all(th.equal(a, b) for a, b in zip(finals[0][1], finals[1][1], strict=True))
+    np.testing.assert_array_equal(finals[0][2], finals[1][2])
+    np.testing.assert_array_equal(finals[0][3], finals[1][3])
+
+
+def test_a_checkpoint_of_format_1_needs_trust_pickles(tmp_path, python_sigint, capsys):
+    old = as_format_1(vec_normalized_run(tmp_path / "new"), tmp_path / "old")
+    with pytest.raises(SafeLoadError) as raised:
+        load_checkpoint(old, env=cartpole())
+    assert str(raised.value) == (
+        f"{old} is a checkpoint of format 1 (an earlier sb3-trust), which pickles its training state (its "
+        "'vec_normalize.pkl' entry); the safe loader does not read it: if you trust the file, load it with "
+        "trust_pickles=True (--trust-pickles on the command line)"
+    )
+    assert load_checkpoint(old, env=cartpole(), trust_pickles=True).num_timesteps == 192
+
+    # the command line: a run of the previous sb3-trust, stopped after its checkpoint of step 32
+    folder = tmp_path / "cli"
+    train = ["train", "--algo", "ppo", "--env", "CartPole-v1", "--n-timesteps", "64", "--seed", "0", "--output"]
+    options = ["--checkpoint-every", "32", "--n-eval-episodes", "1", "--no-progress-bar", "-p", "n_steps=32"]
+    assert main([*train, str(folder), *options, "batch_size=32", "normalize=true"]) == 0
+    for name in ("model.zip", "evaluation.json"):
+        (folder / name).unlink()
+    for _, path in list_checkpoints(folder / "checkpoints"):
+        with zipfile.ZipFile(path) as archive:
+            entries = {name: archive.read(name) for name in archive.namelist() if name != SAFE_DATA_ENTRY}
+        state = json.loads(entries[STATE_ENTRY])
+        entries[STATE_ENTRY] = json.dumps({**state, "format": 1}).encode()
+        with zipfile.ZipFile(path, "w") as archive:
+            for name, content in entries.items():
+                archive.writestr(name, content)
+    capsys.readouterr()
+    assert main(["train", "--resume", str(folder), "--no-progress-bar"]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"sb3-trust: error: --resume {folder}: ")
+    assert "checkpoint of format 1" in lines[0]
+    assert "--trust-pickles" in lines[0]
+    assert main(["train", "--resume", str(folder), "--no-progress-bar", "--trust-pickles"]) == 0
+    assert PPO.load(folder / "model.zip").num_timesteps == 64
 
 
 # --- where checkpoints are taken: real signals to this process ------------------------------------------------

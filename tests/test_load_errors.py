@@ -4,18 +4,22 @@ traceback from inside zipfile, torch or SB3. Every bad file is made from a real 
 
 from __future__ import annotations
 
+import argparse
 import base64
+import io
 import json
 import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import pytest
+import torch as th
 from stable_baselines3 import DQN
 from stable_baselines3 import PPO as SB3PPO
 
 from sb3_trust import A2C, PPO, TRPO
 from sb3_trust.cli import main
+from sb3_trust.common.safe_load import SafeLoadError
 
 # a pickle (protocol 0) of a class in a module that does not exist: what a zip of a renamed policy holds
 MISSING_CLASS_PICKLE = b"csb3_trust_old.policies\nActorCriticPolicy\np0\n."
@@ -89,6 +93,18 @@ def zips(tmp_path_factory) -> dict[str, Path]:
         data["policy_class"]["__module__"] = "sb3_trust_old.policies"
 
     with_data(ppo, folder / "renamed_policy.zip", renamed_policy)
+
+    def foreign_policy(data: dict) -> None:  # a class of a module that exists, outside the allowlist
+        data["policy_class"][":serialized:"] = base64.b64encode(MISSING_CLASS_PICKLE).decode()
+        data["policy_class"]["__module__"] = "os"
+
+    with_data(ppo, folder / "foreign_policy.zip", foreign_policy)
+    # the safe path's own entries: sb3-trust's JSON form, and tensor files holding an object
+    rewrite(ppo, folder / "json_form_not_json.zip", {"sb3_trust_data.json": b"{'policy_class': <class>"})
+    rewrite(ppo, folder / "json_form_format_99.zip", {"sb3_trust_data.json": b'{"format": 99, "items": {}}'})
+    with_object = io.BytesIO()
+    th.save({"weight": argparse.Namespace(a=1)}, with_object)  # an object: torch's weights-only reader refuses it
+    rewrite(ppo, folder / "object_in_policy.zip", {"policy.pth": with_object.getvalue()})
     # the parameters of a 12-unit network under the description of an 8-unit one (a changed policy layout)
     with zipfile.ZipFile(wider) as archive:
         wider_parameters = {name: archive.read(name) for name in ("policy.pth", "policy.optimizer.pth")}
@@ -142,6 +158,32 @@ CASES = {
         ValueError,
         "{path} is from an incompatible version: its 'policy_class' (defined in sb3_trust_old.policies) cannot be "
         "loaded here (ModuleNotFoundError: No module named 'sb3_trust_old')",
+    ),
+    "policy class outside the allowlist": (
+        "foreign_policy",
+        PPO,
+        SafeLoadError,  # a ValueError that says the file needs trusting
+        "{path}: its 'policy_class' cannot be read without unpickling it: it is os.TrustActorCriticPolicy, which is "
+        "not a class the safe loader knows; pass custom_objects={{'policy_class': ...}}, or, if you trust the file, "
+        "load it with trust_pickles=True (--trust-pickles on the command line)",
+    ),
+    "JSON form not JSON": (
+        "json_form_not_json",
+        PPO,
+        ValueError,
+        "{path} is damaged: its 'sb3_trust_data.json' entry is not JSON",
+    ),
+    "JSON form of another format": (
+        "json_form_format_99",
+        PPO,
+        ValueError,
+        "{path}: its 'sb3_trust_data.json' entry is of format 99; this sb3-trust reads format 1",
+    ),
+    "an object in a tensor file": (
+        "object_in_policy",
+        PPO,
+        ValueError,
+        "{path}: its entry 'policy.pth' is not a file of tensors only (torch.load(weights_only=True) refused it: ",
     ),
     "parameters of another layout": (
         "other_parameters",

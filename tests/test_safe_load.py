@@ -21,7 +21,7 @@ import pickle
 import shutil
 import zipfile
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -285,8 +285,9 @@ def test_a_malicious_checkpoint_resumed_runs_nothing(run_template, tmp_path, cap
         assert not marker.exists()
 
 
-def test_nothing_is_unpickled_on_the_safe_path(victim, run_template, monkeypatch):
-    """pickle, cloudpickle and torch.load without weights_only=True fail if called: loading still works."""
+@contextlib.contextmanager
+def unpickling_refused(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """pickle, cloudpickle and a torch.load without weights_only=True fail if called."""
 
     def refuse(*args: Any, **kwargs: Any) -> Any:
         raise AssertionError("unpickled")
@@ -297,13 +298,19 @@ def test_nothing_is_unpickled_on_the_safe_path(victim, run_template, monkeypatch
         assert kwargs.get("weights_only") is True
         return original_load(*args, **kwargs)
 
-    monkeypatch.setattr(cloudpickle, "loads", refuse)
-    monkeypatch.setattr(pickle, "loads", refuse)
-    monkeypatch.setattr(pickle, "load", refuse)
-    monkeypatch.setattr(th, "load", weights_only_load)
-    assert PPO.load(victim).n_steps == 16
-    newest = sorted((run_template / "checkpoints").glob("*.zip"))[-1]
-    assert load_checkpoint(newest, env=make_vec_env("CartPole-v1")).num_timesteps == 64
+    with monkeypatch.context() as patch:
+        patch.setattr(cloudpickle, "loads", refuse)
+        patch.setattr(pickle, "loads", refuse)
+        patch.setattr(pickle, "load", refuse)
+        patch.setattr(th, "load", weights_only_load)
+        yield
+
+
+def test_nothing_is_unpickled_on_the_safe_path(victim, run_template, monkeypatch):
+    with unpickling_refused(monkeypatch):
+        assert PPO.load(victim).n_steps == 16
+        newest = sorted((run_template / "checkpoints").glob("*.zip"))[-1]
+        assert load_checkpoint(newest, env=make_vec_env("CartPole-v1")).num_timesteps == 64
 
 
 # --- legitimate zips load as SB3's load reads them -------------------------------------------------------------
@@ -434,7 +441,7 @@ OWN_MODELS: dict[str, Callable[[], Any]] = {
 
 
 @pytest.mark.parametrize("case", list(OWN_MODELS))
-def test_own_zips_load_as_sb3_loads_them(tmp_path, case):
+def test_own_zips_load_as_sb3_loads_them(tmp_path, monkeypatch, case):
     model = OWN_MODELS[case]().learn(32)
     path = tmp_path / "model.zip"
     model.save(path)
@@ -444,7 +451,9 @@ def test_own_zips_load_as_sb3_loads_them(tmp_path, case):
     assert set(entry["items"]) == pickled  # every pickled item has its JSON form, and it is complete
     assert not [key for key, item in entry["items"].items() if "unsupported" in json.dumps(item["value"])]
     algo = type(model)
-    assert_same_model(algo.load(path), algo.load(path, trust_pickles=True))
+    with unpickling_refused(monkeypatch):
+        safe = algo.load(path)
+    assert_same_model(safe, algo.load(path, trust_pickles=True))
     observations = sample_observations(model.observation_space)
     np.testing.assert_array_equal(predicted(algo.load(path), observations), predicted(model, observations))
 
@@ -498,14 +507,15 @@ FOREIGN_MODELS: dict[str, tuple[Callable[[], Any], type]] = {
 
 
 @pytest.mark.parametrize("case", list(FOREIGN_MODELS))
-def test_foreign_zips_load_as_sb3_loads_them(tmp_path, case):
+def test_foreign_zips_load_as_sb3_loads_them(tmp_path, monkeypatch, case):
     build, algo = FOREIGN_MODELS[case]
     model = build().learn(32)
     path = tmp_path / "model.zip"
     model.save(path)
     assert SAFE_DATA_ENTRY not in read_entries(path)  # read from SB3's readable fields alone
-    safe, trusted = algo.load(path), algo.load(path, trust_pickles=True)
-    assert_same_model(safe, trusted, transient_left_out=True)
+    with unpickling_refused(monkeypatch):
+        safe = algo.load(path)
+    assert_same_model(safe, algo.load(path, trust_pickles=True), transient_left_out=True)
     observations = sample_observations(model.observation_space)
     np.testing.assert_array_equal(predicted(safe, observations), predicted(model, observations))
     # and it trains on, from a reset env as SB3's load(env=...) does
@@ -530,13 +540,14 @@ class ImageEnv(gym.Env):
         return self.observation_space.sample(), 0.0, False, False, {}
 
 
-def test_a_space_sb3_prints_in_part_is_taken_from_the_env_checked(tmp_path):
+def test_a_space_sb3_prints_in_part_is_taken_from_the_env_checked(tmp_path, monkeypatch):
     path = tmp_path / "cnn.zip"
     extractor = {"features_extractor_kwargs": {"features_dim": 16}}
     sb3.PPO("CnnPolicy", ImageEnv(), n_steps=16, batch_size=16, policy_kwargs=extractor).save(path)
     with pytest.raises(SafeLoadError, match=r"its 'observation_space' cannot be read .* pass the env to load"):
         PPO.load(path)
-    safe = PPO.load(path, env=ImageEnv())
+    with unpickling_refused(monkeypatch):
+        safe = PPO.load(path, env=ImageEnv())
     assert_same_model(safe, PPO.load(path, env=ImageEnv(), trust_pickles=True))
     with pytest.raises(ValueError, match=r"its 'observation_space' does not match the env's Box\(0, 254"):
         PPO.load(path, env=ImageEnv(high=254))

@@ -52,6 +52,7 @@ import io
 import json
 import os
 import pathlib
+import re
 import warnings
 import zipfile
 from collections.abc import Iterable, Mapping
@@ -268,7 +269,7 @@ def read_data(
 def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str, *, needs_env: bool = False) -> ValueError:
     module = str(item.get("__module__", ""))
     top = module.partition(".")[0]
-    if key == "policy_class" and top and _missing_module(top):
+    if key == "policy_class" and re.fullmatch(r"[A-Za-z_][\w.]*", module) and _missing_module(top):
         # the policy's module is gone: a zip of another version of sb3-trust or SB3, not a question of trust
         # (the message SB3's unpickling would give, found without importing anything)
         return ValueError(
