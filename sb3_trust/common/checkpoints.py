@@ -382,7 +382,7 @@ def read_checkpoint_state(path: str | Path) -> dict[str, Any]:
     with zipfile.ZipFile(path) as archive:
         try:
             state = json.loads(archive.read(STATE_ENTRY))
-        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
             raise ValueError(f"{path} is damaged: its {STATE_ENTRY} entry is not JSON") from error
     if not isinstance(state, dict) or state.get("format") not in READABLE_FORMATS:
         found = state.get("format") if isinstance(state, dict) else None
@@ -512,7 +512,7 @@ def load_checkpoint(
         else:
             try:
                 form = json.loads(statistics)
-            except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
                 raise ValueError(f"{path} is damaged: its {VEC_NORMALIZE_ENTRY!r} entry is not JSON") from error
             vec_normalize = restore_vec_normalize(form, env, label=str(path))
         env = vec_normalize

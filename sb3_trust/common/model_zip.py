@@ -99,7 +99,7 @@ def _read(file: IO[bytes], label: str) -> tuple[dict[str, Any], list[str]]:
         raise ValueError(f"{label} is a truncated or damaged zip file ({error})") from error
     try:
         data = json.loads(text)
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
         raise ValueError(f"{label} is damaged: its 'data' entry is not JSON ({error})") from error
     if not isinstance(data, dict):
         raise ValueError(f"{label} is damaged: its 'data' entry is not a JSON object")

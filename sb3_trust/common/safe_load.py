@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import importlib.util
 import io
 import json
 import os
@@ -129,7 +130,7 @@ def _safe_items(archive: zipfile.ZipFile, label: str) -> dict[str, Any]:
         return {}
     try:
         entry = json.loads(archive.read(SAFE_DATA_ENTRY))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
         raise ValueError(f"{label} is damaged: its {SAFE_DATA_ENTRY!r} entry is not JSON ({error})") from error
     if not isinstance(entry, dict) or entry.get("format") != JSON_FORM_VERSION:
         found = entry.get("format") if isinstance(entry, dict) else None
@@ -284,8 +285,6 @@ def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str, *, nee
 
 
 def _missing_module(name: str) -> bool:
-    import importlib.util
-
     try:
         return importlib.util.find_spec(name) is None  # a top-level name: finding it imports nothing
     except (ImportError, ValueError):

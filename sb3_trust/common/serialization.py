@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import ast
 import base64
-import binascii
 import importlib
 import math
 import re
@@ -283,7 +282,7 @@ def from_json_form(node: Any, *, classes: Iterable[type] = ()) -> Any:
         return _decode(node, classes)
     except Unreadable:
         raise
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError, binascii.Error) as error:
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError, RecursionError) as error:
         raise Unreadable(f"a malformed value ({type(error).__name__}: {error})") from None
 
 
@@ -463,7 +462,10 @@ class ReadSpace:
             if other.shape != self.shape or other.dtype != self.dtype or self.bounds is None:
                 return False
             printer = array_short_repr if self.short_bounds else str
-            with np.printoptions():  # NumPy's defaults, as the readable form is assumed to be written
+            # NumPy's default print options, under which the readable form is assumed to be written
+            with np.printoptions(
+                precision=_PRINT_PRECISION, threshold=1000, edgeitems=3, linewidth=75, floatmode="maxprec", legacy=False
+            ):
                 return (printer(other.low), printer(other.high)) == self.bounds
         if self.space is None:
             return False
@@ -529,7 +531,7 @@ def space_from_readable(item: Mapping[str, Any]) -> ReadSpace:
             return _dict_space(parts, sort_keys=bool(item.get("sort_keys", True)))
     except Unreadable:
         raise
-    except (KeyError, TypeError, ValueError, OverflowError, IndexError, SyntaxError) as error:
+    except (KeyError, TypeError, ValueError, OverflowError, IndexError, SyntaxError, RecursionError) as error:
         raise Unreadable(f"a {name} space whose fields cannot be read ({type(error).__name__}: {error})") from None
     raise Unreadable(f"a space of type {type_name}")
 
@@ -801,7 +803,7 @@ def schedule_from_readable(item: Mapping[str, Any]) -> Any:
         if kind == class_name(LinearSchedule):
             start, end, fraction = (_readable_number(item[name]) for name in ("start", "end", "end_fraction"))
             return LinearSchedule(start, end, fraction)
-    except (KeyError, TypeError, ValueError, SyntaxError) as error:
+    except (KeyError, TypeError, ValueError, SyntaxError, RecursionError) as error:
         raise Unreadable(f"a {kind.rpartition('.')[2]} whose fields cannot be read ({error})") from None
     if kind in ("builtins.function", "function"):
         raise Unreadable("a function (a callable schedule, whose code only the pickle holds)")
@@ -876,7 +878,7 @@ def _literal_with_classes(text: str, classes: tuple[type, ...]) -> Any:
         raise Unreadable(f"written as the text {text[:60]!r}, which only the pickle can tell from a string")
     try:
         literal = ast.literal_eval(_CLASS.sub(placeholder, text))
-    except (ValueError, SyntaxError):
+    except (ValueError, SyntaxError, RecursionError):
         raise Unreadable(f"written as {text[:60]!r}, which is not a literal of classes and numbers") from None
 
     def resolve(value: Any) -> Any:
