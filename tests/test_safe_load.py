@@ -708,3 +708,17 @@ def test_the_json_form_round_trips_exactly():
     unsupported = to_json_form(lambda progress: progress)["unsupported"]
     assert unsupported == "a function (test_the_json_form_round_trips_exactly.<locals>.<lambda>)"
     assert "not one the safe loader knows" in to_json_form(CustomPolicy)["unsupported"]
+
+
+def test_every_command_that_could_read_a_zip_takes_trust_pickles():
+    # the command-line contract (DESIGN.md): eval, train --resume and tune; the flag is off unless given
+    from sb3_trust.cli import build_parser
+
+    commands = {
+        "eval": ["eval", "model.zip"],
+        "train": ["train", "--resume", "run"],
+        "tune": ["tune", "--algo", "ppo", "--env", "CartPole-v1", "--n-trials", "1", "--n-timesteps", "64"],
+    }
+    for argv in commands.values():
+        assert build_parser().parse_args(argv).trust_pickles is False
+        assert build_parser().parse_args([*argv, "--trust-pickles"]).trust_pickles is True
