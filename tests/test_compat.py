@@ -579,7 +579,8 @@ def test_cnn_zips_of_sb3_and_sb3_contrib_load_and_predict_the_same(tmp_path, ref
     expected, _ = model.predict(obs, deterministic=True)
     probabilities = model.policy.get_distribution(model.policy.obs_to_tensor(obs)[0]).distribution.probs
     model.save(tmp_path / "cnn.zip")
-    loaded = ours.load(tmp_path / "cnn.zip")
+    # SB3 writes an image space's bounds only in part: the safe loader takes the space from the env passed in
+    loaded = ours.load(tmp_path / "cnn.zip", env=BrightSide())
     np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)
     got = loaded.policy.get_distribution(loaded.policy.obs_to_tensor(obs)[0]).distribution.probs
     th.testing.assert_close(got, probabilities)
