@@ -204,19 +204,22 @@ def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
 def make_env(
     env_id: str, *, n_envs: int = 1, seed: int | None = None, wrappers: tuple[WrapperSpec, ...] = (), vec_env="dummy"
 ) -> VecEnv:
-    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...) in a VecEnv.
+    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...) in a VecEnv, with
+    channel-last images transposed by SB3's ``VecTransposeImage`` (as the algorithms do to the env they train
+    on), so that a model trained on images can be evaluated on it.
 
     ``subproc`` workers ignore SIGINT and SIGTERM: Ctrl-C reaches the terminal's whole process group, and the
     main process, which stops training cleanly on either, still needs its workers to reach a checkpoint.
     """
     with _signals_ignored() if vec_env == "subproc" else contextlib.nullcontext():
-        return make_vec_env(
+        env = make_vec_env(
             env_id,
             n_envs=n_envs,
             seed=seed,
             wrapper_class=partial(wrap_env, wrappers=wrappers) if wrappers else None,
             vec_env_cls=VEC_ENVS[vec_env],
         )
+    return BaseAlgorithm._wrap_env(env, monitor_wrapper=False)
 
 
 @contextlib.contextmanager

@@ -619,3 +619,20 @@ def test_batched_passes_bound_their_input_size():
     # an 84x84x4 Atari stack: 28,224 floats = 112,896 bytes a row; 64 * 2**20 // 112,896 = 594 rows
     assert _chunk_rows(np.zeros((10, 4, 84, 84), np.uint8)) == 594
     assert _chunk_rows({"camera": np.zeros((2, 3, 36, 36)), "joints": np.zeros((2, 3))}) == 64 * 2**20 // (4 * 3891)
+
+
+def test_an_image_model_trains_and_evaluates_on_the_command_line(tmp_path, capsys):
+    # `sb3-trust train` then `sb3-trust eval --json` on channel-last images: both transpose them as SB3 does
+    import json
+
+    from sb3_trust.cli import main
+
+    gym.register("sb3trust-test/BrightSide-v0", entry_point=BrightSide)
+    folder = tmp_path / "run"
+    args = ["--algo", "ppo", "--env", "sb3trust-test/BrightSide-v0", "--n-timesteps", "64", "--output", str(folder)]
+    assert main(["train", *args, "-p", "n_steps=32", "batch_size=32", "policy=CnnPolicy", "--no-progress-bar"]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(folder / "model.zip"), "--n-episodes", "2", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["n_episodes"] == 2
+    assert 0.0 <= result["mean_reward"] <= 8.0
