@@ -65,6 +65,11 @@ DEVIATIONS: dict[str, str] = {
         "value of the start state reaches 47.3 of 50 in the test's 500 steps, not 50 +- 1 (with SB3's RMSprop in "
         "policy_kwargs it reaches 50.0, so the bootstrapping of time-limit truncations the test checks is right)"
     ),
+    "sb3/test_save_load.py::test_save_load_backward_compatible[PPO]": (
+        "loading is safe by default: the zip's learning_rate and clip_range are lambdas, which are code, and the "
+        "safe loader refuses them with one line naming the entry and the opt-out; PPO.load(..., "
+        "trust_pickles=True) loads them as SB3 does (tests/test_safe_load.py)"
+    ),
     "sb3/test_identity.py::test_discrete[env2-A2C]": (
         "the test's MultiBinary identity task and its one seed are tuned to SB3's A2C defaults (RMSprop, separate "
         "64-64 Tanh networks, gradient clipping at 0.5); with the specification's (Adam, a shared 256-256 ReLU "

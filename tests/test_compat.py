@@ -636,3 +636,16 @@ def test_an_image_model_trains_and_evaluates_on_the_command_line(tmp_path, capsy
     result = json.loads(capsys.readouterr().out)
     assert result["n_episodes"] == 2
     assert 0.0 <= result["mean_reward"] <= 8.0
+
+
+def test_a_policy_saved_before_sb3_1_7_loads_with_sb3s_warning(tmp_path):
+    # SB3 < 1.7.0 saved no pi_features_extractor (SB3 issue #1233): SB3's load takes the parameters without
+    # exact matching and warns; so does the safe loader
+    model = PPO("CnnPolicy", BrightSide(), n_steps=32, batch_size=32, policy_kwargs=dict(net_arch=[32]), seed=0)
+    obs = np.stack([BrightSide().reset(seed=s)[0] for s in range(4)])
+    expected, _ = model.predict(obs, deterministic=True)
+    del model.policy.pi_features_extractor
+    model.save(tmp_path / "old.zip")
+    with pytest.warns(UserWarning, match="saved by SB3 before 1.7.0"):
+        loaded = PPO.load(tmp_path / "old.zip", env=BrightSide())
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)

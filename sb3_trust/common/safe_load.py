@@ -374,7 +374,21 @@ def safe_load(
     unknown = sorted(set(params) - set(state_dict_names))
     if unknown:
         raise ValueError(f"{label}: its entry '{unknown[0]}.pth' is no part of a {algo_class.__name__} model")
-    model.set_parameters(params, exact_match=True, device=device)
+    try:
+        model.set_parameters(params, exact_match=True, device=device)
+    except RuntimeError as error:
+        # as SB3's load: an A2C/PPO policy saved by SB3 < 1.7.0 has no pi_features_extractor entries (SB3 issue
+        # #1233); its parameters are loaded without exact matching, with SB3's warning
+        if "pi_features_extractor" not in str(error) or "Missing key(s) in state_dict" not in str(error):
+            raise
+        model.set_parameters(params, exact_match=False, device=device)
+        warnings.warn(
+            f"{label}: an A2C/PPO policy saved by SB3 before 1.7.0 (no pi_features_extractor in its parameters, "
+            "SB3 issue #1233): loaded without exact matching of the parameter names; save it again to avoid "
+            f"this. Original error: {(str(error).strip().splitlines() or [type(error).__name__])[0]}",
+            UserWarning,
+            stacklevel=2,
+        )
     for name, value in (pytorch_variables or {}).items():
         if value is None:  # SB3: a variable its algorithm does not use (SAC's fixed entropy coefficient)
             continue
