@@ -58,6 +58,8 @@ from sb3_trust.common.policies import TrustActorCriticPolicy
 from sb3_trust.common.validation import FLOAT32_MAX, MAX_SEED, accepted_keywords
 from sb3_trust.config import ACTIVATIONS, META_KEYS, NOT_HYPERPARAMETERS, format_python_literal, linear_schedule
 from sb3_trust.presets import PRESETS
+from sb3_trust.tuning.spaces import SEARCH_MODES
+from sb3_trust.tuning.study import PRUNERS, SAMPLERS
 
 ALGOS = {"trpo": TRPO, "ppo": PPO, "a2c": A2C}
 EXAMPLES = 1  # multiplier of every test's max_examples
@@ -960,9 +962,9 @@ TUNE_OPTIONS: dict[str, st.SearchStrategy] = {
     "--n-startup-trials": _invalid_int_text(0),
     "--seed": _invalid_int_text(0, MAX_SEED),
     "--timeout": st.one_of(words, st.sampled_from(["0", "-1", "nan", "inf", "-inf", ""])),
-    "--pruner": words.filter(lambda t: t not in ("median", "halving", "none")),
-    "--sampler": words.filter(lambda t: t not in ("tpe", "random")),
-    "--search": words.filter(lambda t: t not in ("full", "narrow")),
+    "--pruner": words.filter(lambda t: t not in PRUNERS),
+    "--sampler": words.filter(lambda t: t not in SAMPLERS),
+    "--search": words.filter(lambda t: t not in SEARCH_MODES),
     "--preset": words.filter(lambda t: t not in PRESETS),
     "--storage": st.sampled_from(
         ["foo://bar", "sqlite:////no-such-folder-sb3/x.db", "{workdir}", "{workdir}/no/x.j", ""]

@@ -9,10 +9,12 @@ environment registered here, whose reward and errors are forced by the seed its 
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -24,11 +26,12 @@ import yaml
 from gymnasium import spaces
 from optuna.trial import TrialState
 
+from sb3_trust import PPO
 from sb3_trust.presets import preset_kwargs
 from sb3_trust.training import EVAL_SEED_OFFSET
 from sb3_trust.tuning.cli import main
 from sb3_trust.tuning.objective import trial_seeds
-from sb3_trust.tuning.spaces import FULL_SPACES, search_space
+from sb3_trust.tuning.spaces import SPEC_SPACES, search_space
 from sb3_trust.tuning.study import HEARTBEAT_KEY, JOURNAL_FILE, open_storage
 
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
@@ -60,23 +63,28 @@ def load(folder: Path, name: str) -> optuna.Study:
 
 @pytest.mark.parametrize("algo", ["ppo", "trpo", "a2c"])
 @pytest.mark.parametrize("preset", ["default", "manipulation", "locomotion", "stochastic"])
-@pytest.mark.parametrize("mode", ["full", "narrow"])
+@pytest.mark.parametrize("mode", ["task", "spec", "narrow"])
 def test_every_preset_lies_in_its_space(algo, preset, mode):
     from sb3_trust.training import resolve_run_config
 
-    base = resolve_run_config(algo=algo, env_id="Pendulum-v1", preset=preset, n_timesteps=1).hyperparameters
-    space = search_space(algo, base, mode=mode)
+    base = resolve_run_config(algo=algo, env_id="Pendulum-v1", preset=preset, n_timesteps=100_000).hyperparameters
+    space = search_space(algo, base, mode=mode, box_actions=True, n_timesteps=100_000)
+    values = space.base_values()
+    # A2C's max_grad_norm None (no clipping) is the one base value no range holds: trial 0 trains it anyway
+    unheld = {"max_grad_norm"} if algo == "a2c" and mode == "task" else set()
     for dimension in space.dimensions:
-        assert dimension.contains(base[dimension.name]), dimension.describe()
+        if dimension.name in values and dimension.name not in unheld:
+            assert dimension.contains(values[dimension.name]), dimension.describe()
     # enqueuing the base gives back exactly its values (gamma goes through 1 - gamma and back)
-    parameters = space.parameters(base)
+    parameters = space.parameters(values)
     for dimension in space.dimensions:
-        assert dimension.from_parameter(parameters[dimension.parameter]) == base[dimension.name]
+        if dimension.name in values and dimension.name not in unheld:
+            assert dimension.from_parameter(parameters[dimension.parameter]) == values[dimension.name]
 
 
 def test_ppo_ranges_are_the_specifications():
     base = {**preset_kwargs("ppo", "default")}
-    space = {d.name: d for d in search_space("ppo", base).dimensions}
+    space = {d.name: d for d in search_space("ppo", base, mode="spec").dimensions}
     assert list(space) == SEARCHED_PPO
     assert (space["learning_rate"].low, space["learning_rate"].high, space["learning_rate"].log) == (1e-5, 1e-3, True)
     assert (space["clip_range"].low, space["clip_range"].high) == (0.1, 0.3)
@@ -91,6 +99,7 @@ def test_ppo_ranges_are_the_specifications():
 def test_narrow_is_half_the_width_around_the_preset():
     base = preset_kwargs("ppo", "default")  # lr 3e-4, clip 0.2, gamma 0.99, lambda 0.95, 10 epochs, batch 64
     narrow = {d.name: d for d in search_space("ppo", base, mode="narrow").dimensions}
+    assert list(narrow) == SEARCHED_PPO
     # log10 width of 1e-5..1e-3 is 2 decades; +-0.5 decade around 3e-4: 9.49e-5..9.49e-4
     assert narrow["learning_rate"].low == pytest.approx(3e-4 / math.sqrt(10))
     assert narrow["learning_rate"].high == pytest.approx(3e-4 * math.sqrt(10))
@@ -106,12 +115,13 @@ def test_narrow_is_half_the_width_around_the_preset():
 
 def test_spaces_widen_to_the_base_and_skip_minibatches_larger_than_a_rollout():
     base = {**preset_kwargs("ppo", "default"), "n_steps": 64, "batch_size": 48, "n_epochs": 20}
-    space = {d.name: d for d in search_space("ppo", base).dimensions}
+    space = {d.name: d for d in search_space("ppo", base, mode="spec").dimensions}
     assert space["batch_size"].choices == (32, 48, 64)  # 128 > 64 steps per rollout; 48 is the base's
     assert space["n_epochs"].high == 20
-    a2c = {d.name: d for d in search_space("a2c", preset_kwargs("a2c", "default") | {"n_steps": 5}).dimensions}
+    a2c_base = preset_kwargs("a2c", "default") | {"n_steps": 5}
+    a2c = {d.name: d for d in search_space("a2c", a2c_base, mode="spec").dimensions}
     assert a2c["ent_coef"].low == 0.0  # linear, so A2C's default 0 stays reachable
-    assert set(FULL_SPACES["trpo"][i].name for i in range(7)) == {
+    assert set(SPEC_SPACES["trpo"][i].name for i in range(7)) == {
         "learning_rate", "gamma", "gae_lambda", "n_critic_updates", "batch_size", "target_kl", "cg_damping",
     }  # fmt: skip
 
@@ -130,21 +140,42 @@ def cartpole_study(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tune") / "cartpole"
     command = [*CARTPOLE, "--n-trials", "3", "--output", folder]
     first = tune_command(*command)
-    first_trials = load(folder, "ppo-CartPole-v1-default-full").get_trials() if first.returncode == 0 else []
+    first_trials = load(folder, "ppo-CartPole-v1-default-task").get_trials() if first.returncode == 0 else []
     second = tune_command(*command)
     return folder, first, first_trials, second
+
+
+def cartpole_space():
+    """The space the CartPole study searches (its base: the default preset with CARTPOLE's -p values)."""
+    from sb3_trust.training import resolve_run_config
+
+    run = resolve_run_config(
+        algo="ppo", env_id="CartPole-v1", preset="default", n_timesteps=1024,
+        overrides=["n_steps=256", "policy_kwargs=dict(net_arch=[16])"],
+    )  # fmt: skip
+    return search_space("ppo", run.hyperparameters, n_timesteps=1024)
 
 
 def test_study_holds_exactly_n_trials_with_the_preset_first(cartpole_study):
     _, first, trials, _ = cartpole_study
     check_ok(first)
-    assert "study 'ppo-CartPole-v1-default-full' created: 3 trials in total" in first.stdout
+    assert "study 'ppo-CartPole-v1-default-task' created: 3 trials in total" in first.stdout
     assert [trial.number for trial in trials] == [0, 1, 2]
     assert all(trial.state == TrialState.COMPLETE for trial in trials)
     preset = trials[0]
     assert preset.user_attrs["source"] == "preset default"
-    expected = {name: preset_kwargs("ppo", "default")[name] for name in SEARCHED_PPO}
-    assert {name: preset.user_attrs[name] for name in SEARCHED_PPO} == expected
+    # trial 0 records the base's values of every dimension: the preset's, the -p n_steps and network, and the
+    # policy's defaults for what neither sets (Tanh, no normalization)
+    space = cartpole_space()
+    expected = space.base_values()
+    assert {name: preset.user_attrs[name] for name in expected} == expected
+    assert expected["n_steps"] == 256
+    assert expected["net_arch"] == "16"
+    assert expected["activation_fn"] == "tanh"
+    assert expected["learning_rate"] == 3e-4
+    assert expected["learning_rate_schedule"] == "constant"
+    # CartPole's actions are discrete: no gSDE dimension, no log_std_init
+    assert not {"use_sde", "sde_sample_freq", "log_std_init"} & set(space.names)
     # the objective is the best of the 2 evaluation means, and each trial records both
     for trial in trials:
         assert len(trial.user_attrs["evaluations"]) == 2
@@ -155,8 +186,8 @@ def test_study_holds_exactly_n_trials_with_the_preset_first(cartpole_study):
 def test_rerunning_the_command_resumes(cartpole_study):
     folder, _, _, second = cartpole_study
     check_ok(second)
-    assert "study 'ppo-CartPole-v1-default-full' resumed: 6 trials in total" in second.stdout
-    trials = load(folder, "ppo-CartPole-v1-default-full").get_trials()
+    assert "study 'ppo-CartPole-v1-default-task' resumed: 6 trials in total" in second.stdout
+    trials = load(folder, "ppo-CartPole-v1-default-task").get_trials()
     assert [trial.number for trial in trials] == list(range(6))
     assert [trial.user_attrs.get("source") for trial in trials].count("preset default") == 1  # not enqueued again
     # the resumed run's sampler is seeded apart from the first run's: no point drawn twice
@@ -165,6 +196,8 @@ def test_rerunning_the_command_resumes(cartpole_study):
 
 
 def test_outputs(cartpole_study):
+    from sb3_trust.training import resolve_run_config
+
     folder, _, _, second = cartpole_study
     check_ok(second)
     expected = ["best.yml", "optimization_history.png", "param_importances.png", "parallel_coordinate.png"]
@@ -173,16 +206,18 @@ def test_outputs(cartpole_study):
     lines = (folder / "trials.csv").read_text().splitlines()
     assert len(lines) == 1 + 6  # a header and one row per trial
     assert "user_attrs_gamma" in lines[0]
+    assert "user_attrs_net_arch" in lines[0]
     assert "preset default" in second.stdout  # the summary table
-    best = yaml.safe_load((folder / "best.yml").read_text())
-    entry = best["CartPole-v1"]
-    assert "one_minus_gamma" not in entry
-    study = load(folder, "ppo-CartPole-v1-default-full")
-    assert {name: entry[name] for name in SEARCHED_PPO} == {
-        name: study.best_trial.user_attrs[name] for name in SEARCHED_PPO
-    }
-    assert entry["n_steps"] == 256  # the fixed -p values
-    assert entry["policy_kwargs"] == "dict(net_arch=[16])"
+    text = (folder / "best.yml").read_text()
+    assert "one_minus" not in text
+    entry = yaml.safe_load(text)["CartPole-v1"]
+    assert set(entry) - {"n_timesteps", "n_envs", "policy"} <= set(inspect.signature(PPO).parameters)
+    # best.yml read back gives the best trial's values of every dimension
+    study = load(folder, "ppo-CartPole-v1-default-task")
+    run = resolve_run_config(algo="ppo", env_id="CartPole-v1", config_path=folder / "best.yml")
+    space = cartpole_space()
+    recorded = {name: study.best_trial.user_attrs[name] for name in space.names if name in study.best_trial.user_attrs}
+    assert space.values(run.hyperparameters) == recorded
 
 
 def test_best_yml_trains(cartpole_study, tmp_path):
@@ -198,14 +233,16 @@ def test_best_yml_trains(cartpole_study, tmp_path):
     check_ok(result)
     trained = yaml.safe_load((output / "config.yml").read_text())["CartPole-v1"]
     best = yaml.safe_load((folder / "best.yml").read_text())["CartPole-v1"]
-    assert {name: trained[name] for name in SEARCHED_PPO} == {name: best[name] for name in SEARCHED_PPO}
+    assert {key: value for key, value in trained.items() if key != "n_timesteps"} == {
+        key: value for key, value in best.items() if key != "n_timesteps"
+    }
 
 
 def test_two_worker_processes_share_n_trials(tmp_path):
     folder = tmp_path / "two"
     result = tune_command(*CARTPOLE, "--n-trials", "4", "--n-jobs", "2", "--output", folder)
     check_ok(result)
-    trials = load(folder, "ppo-CartPole-v1-default-full").get_trials()
+    trials = load(folder, "ppo-CartPole-v1-default-task").get_trials()
     # 4 tickets shared by 2 processes: exactly 4 trials, numbers 0..3 once each, run by both workers
     assert sorted(trial.number for trial in trials) == [0, 1, 2, 3]
     assert all(trial.state == TrialState.COMPLETE for trial in trials)
@@ -261,7 +298,7 @@ PROBE = [
 def probe_study(tmp_path_factory):
     folder = tmp_path_factory.mktemp("probe")
     status = main([*PROBE, "--n-trials", "4", "--output", str(folder)])
-    return status, load(folder, "ppo-TuneProbe-v0-default-full").get_trials()
+    return status, load(folder, "ppo-TuneProbe-v0-default-task").get_trials()
 
 
 def test_a_bad_trial_is_pruned_by_the_median_pruner(probe_study):
@@ -285,19 +322,19 @@ def test_a_trial_that_raises_fails_and_the_study_goes_on(probe_study):
 def test_max_trials_caps_the_whole_study(tmp_path):
     # 5 trials asked, but the study stops at 2 complete or pruned ones (the probe's trial 1 fails: not counted)
     assert main([*PROBE, "--n-trials", "5", "--max-trials", "2", "--output", str(tmp_path)]) == 0
-    states = [trial.state for trial in load(tmp_path, "ppo-TuneProbe-v0-default-full").get_trials()]
+    states = [trial.state for trial in load(tmp_path, "ppo-TuneProbe-v0-default-task").get_trials()]
     assert states == [TrialState.COMPLETE, TrialState.FAIL, TrialState.PRUNED]
 
 
 def test_max_trials_waits_for_a_dead_workers_trial_and_runs_its_retry(tmp_path):
     assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
-    study = load(tmp_path, "ppo-TuneProbe-v0-default-full")
+    study = load(tmp_path, "ppo-TuneProbe-v0-default-task")
     dead = study.ask()  # trial 1 of a worker that was killed: its last heartbeat an hour ago
     study._storage.set_trial_system_attr(dead._trial_id, HEARTBEAT_KEY, [dead._trial_id, 0.0])
     # 1 complete and 1 running trial reach --max-trials 2, but the running one is dead: the worker waits, fails it
     # through its heartbeat, runs its retry (trial 2, with trial 1's seeds: the probe env raises) and then trial 3
     assert main([*PROBE, "--n-trials", "3", "--max-trials", "2", "--output", str(tmp_path)]) == 0
-    trials = load(tmp_path, "ppo-TuneProbe-v0-default-full").get_trials()
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-task").get_trials()
     assert [trial.state for trial in trials] == [
         TrialState.COMPLETE, TrialState.FAIL, TrialState.FAIL, TrialState.COMPLETE,
     ]  # fmt: skip
@@ -307,12 +344,12 @@ def test_max_trials_waits_for_a_dead_workers_trial_and_runs_its_retry(tmp_path):
 
 def test_a_killed_workers_trial_is_retried(tmp_path):
     assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
-    study = load(tmp_path, "ppo-TuneProbe-v0-default-full")
+    study = load(tmp_path, "ppo-TuneProbe-v0-default-task")
     # a worker that started trial 1 and was killed: its last heartbeat an hour ago (grace: 3 x 60 s)
     dead = study.ask()
     study._storage.set_trial_system_attr(dead._trial_id, HEARTBEAT_KEY, [dead._trial_id, 0.0])
     assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0
-    trials = load(tmp_path, "ppo-TuneProbe-v0-default-full").get_trials()
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-task").get_trials()
     # the next worker failed trial 1 and queued it again as trial 2, which it then ran (with trial 1's seeds,
     # which make the probe env raise: it fails again, but it was retried)
     assert [trial.state for trial in trials] == [TrialState.COMPLETE, TrialState.FAIL, TrialState.FAIL]
@@ -330,7 +367,14 @@ BAD_INPUTS = {
     "zero trials": (["--n-trials", "0"], "argument --n-trials: expected a positive integer, got '0'"),
     "bad timeout": (["--timeout", "-5"], "argument --timeout: expected a positive number of seconds"),
     "bad override": (["-p", "n_epochs=many"], "n_epochs"),
-    "bad enqueue": (["--enqueue", "learning_rate=0.5"], "learning_rate=0.5 is outside learning_rate: 1e-05..0.001"),
+    "bad enqueue": (["--enqueue", "learning_rate=0.5"], "learning_rate=0.5 is outside learning_rate: 1e-05..0.003"),
+    "unknown search": (["--search", "full"], "argument --search: invalid choice: 'full'"),
+    "unknown fixed dimension": (
+        ["--fixed", "n_steps", "cg_damping"],
+        "ppo's task search has no dimension 'cg_damping'",
+    ),
+    "fixed dimension of another mode": (["--search", "spec", "--fixed", "ent_coef"], "ppo's spec search has no dim"),
+    "enqueue of another algorithm's": (["--enqueue", "target_kl=0.01"], "with NAME one of n_steps, batch_size"),
     "unreachable storage": (["--storage", "sqlite:////no/such/folder/x.db"], "cannot open storage sqlite:////no/such/"),
 }
 
@@ -379,3 +423,63 @@ def test_trial_seeds_stay_in_the_range_sb3_accepts():
 
     assert trial_seeds(1, n_seeds=2, seed=0) == [2, 3]
     assert trial_seeds(2**31, n_seeds=2, seed=5) == [5, 6]  # 5 + 2**32 wraps to 5
+
+
+# --- two defects of many workers: --max-trials overshoot, a starved heartbeat ----------------------------
+
+
+def test_max_trials_is_not_overshot_by_a_worker_that_looked_at_the_same_moment(tmp_path, monkeypatch, capsys):
+    import threading
+    import time
+
+    from sb3_trust.tuning import study as study_module
+
+    assert main([*PROBE, "--n-trials", "1", "--output", str(tmp_path)]) == 0  # trial 0 completes
+    study = load(tmp_path, "ppo-TuneProbe-v0-default-task")
+    other = study.ask()  # trial 1: another host's worker, alive (a fresh heartbeat), started a moment ago
+    study._storage.set_trial_system_attr(other._trial_id, HEARTBEAT_KEY, [other._trial_id, time.time()])
+    # this worker looked at the study just before: 1 finished trial then, room for one more under --max-trials 2
+    looks = iter(["open"])
+    real_room = study_module._room
+    monkeypatch.setattr(study_module, "_room", lambda s, m: next(looks, None) or real_room(s, m))
+    threading.Timer(2.0, lambda: study.tell(other, 5.0)).start()  # the other host's trial then completes
+    assert main([*PROBE, "--n-trials", "3", "--max-trials", "2", "--output", str(tmp_path)]) == 0
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-task").get_trials()
+    # trial 2 was created over budget: closed unrun (no seeds drawn, no training), and the worker then waited for
+    # trial 1 and stopped; the study holds exactly 2 finished trials (before the fix: 3)
+    assert [trial.state for trial in trials] == [TrialState.COMPLETE, TrialState.COMPLETE, TrialState.FAIL]
+    assert trials[2].user_attrs["fail_reason"] == "not run: --max-trials 2 reached by trials started before"
+    assert "seeds" not in trials[2].user_attrs
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_trial_failed_by_another_worker_meanwhile_is_one_line_not_a_traceback(tmp_path, monkeypatch, capsys):
+    from sb3_trust.tuning.objective import Objective
+    from sb3_trust.tuning.study import RetryCallback
+
+    real = Objective.train_and_evaluate
+
+    def taken_over_in_trial_1(self, trial, hyperparameters, seeds):
+        if trial.number == 1:
+            # what another worker's fail_stale_trials does to a trial whose heartbeat starved: fail it, queue a retry
+            storage = trial.study._storage
+            storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                RetryCallback(max_retry=2)(trial.study, storage.get_trial(trial._trial_id))
+        return real(self, trial, hyperparameters, seeds)
+
+    monkeypatch.setattr(Objective, "train_and_evaluate", taken_over_in_trial_1)
+    assert main([*PROBE, "--pruner", "none", "--n-trials", "2", "--output", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    notes = [line for line in err.splitlines() if line.startswith("sb3-trust tune: note: trial 1 ")]
+    assert len(notes) == 1
+    assert "was failed by another worker while this one ran it" in notes[0]
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-task").get_trials()
+    # trial 1's result was dropped (it stays failed, without a fail_reason of its own); its ticket went to the
+    # retry, trial 2 (trial 1's seeds: the probe env raises in it, so it fails with that reason)
+    assert [trial.state for trial in trials] == [TrialState.COMPLETE, TrialState.FAIL, TrialState.FAIL]
+    assert "fail_reason" not in trials[1].user_attrs
+    assert trials[2].system_attrs["failed_trial"] == 1
+    assert trials[2].user_attrs["fail_reason"] == "RuntimeError: probe env blew up"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+import textwrap
 from collections.abc import Sequence
 
 from rich.console import Console
@@ -28,8 +29,8 @@ from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS
 from sb3_trust.tuning.report import BEST_FILE
-from sb3_trust.tuning.spaces import SEARCH_MODES
-from sb3_trust.tuning.study import JOURNAL_FILE, PRUNERS, SAMPLERS
+from sb3_trust.tuning.spaces import SEARCH_MODES, SpaceContext, describe_modes
+from sb3_trust.tuning.study import DEFAULT_PRUNER, DEFAULT_SAMPLER, JOURNAL_FILE, PRUNERS, SAMPLERS
 from sb3_trust.tuning.tuner import TuneSettings, tune
 
 PROG = "sb3-trust tune"
@@ -37,14 +38,18 @@ PROG = "sb3-trust tune"
 
 def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``tune`` command's options, added to ``parser``."""
-    parser.description = (
-        "Tune hyperparameters with Optuna, starting from a preset (trial 0 of a new study). Each trial trains "
-        "--n-seeds seeds for --n-timesteps steps, evaluates them deterministically --n-evaluations times "
-        "(reported to the pruner), and scores the best of the per-evaluation means over seeds. Writes "
-        f"{BEST_FILE} (RL Zoo format: sb3-trust train --config DIR/{BEST_FILE}), trials.csv and PNG plots into "
-        f"--output; the study lives in DIR/{JOURNAL_FILE} unless --storage says otherwise, so the same command "
-        "again resumes it, and workers on many machines share one study through an RDB --storage URL."
+    parser.description = textwrap.fill(
+        "Tune hyperparameters with Optuna, starting from a preset or a --config entry (trial 0 of a new study, "
+        "trained exactly as given). Each trial trains --n-seeds seeds for --n-timesteps steps, evaluates them "
+        "deterministically --n-evaluations times (reported to the pruner), and scores the best of the "
+        f"per-evaluation means over seeds. Writes {BEST_FILE} (RL Zoo format, constructor argument names: "
+        f"sb3-trust train --config DIR/{BEST_FILE}), trials.csv and PNG plots into --output; the study lives in "
+        f"DIR/{JOURNAL_FILE} unless --storage says otherwise, so the same command again resumes it, and workers on "
+        "many machines share one study through an RDB --storage URL.",
+        width=100,
     )
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = search_modes_text()
     parser.add_argument("--algo", required=True, choices=list(ALGORITHMS), help="the algorithm")
     parser.add_argument(
         "--env",
@@ -60,9 +65,17 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--search",
-        default="full",
+        default="task",
         choices=list(SEARCH_MODES),
-        help="full: the specification's ranges; narrow: half as wide, centred on the preset (default: full)",
+        help="task: every hyperparameter that decides learning; spec: the specification's ranges; narrow: the "
+        "specification's, half as wide, centred on the preset (default: task; the dimensions are listed below)",
+    )
+    parser.add_argument(
+        "--fixed",
+        nargs="+",
+        default=[],
+        metavar="NAME",
+        help="dimensions of the search not to search (the preset's, config's or -p value is kept), e.g. n_steps",
     )
     parser.add_argument(
         "--config", type=non_empty, metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)"
@@ -90,8 +103,18 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--n-eval-episodes", type=positive_int, default=5, metavar="N", help="episodes per evaluation (default 5)"
     )
-    parser.add_argument("--pruner", default="median", choices=list(PRUNERS), help="default: median")
-    parser.add_argument("--sampler", default="tpe", choices=list(SAMPLERS), help="default: tpe")
+    parser.add_argument(
+        "--pruner",
+        default=DEFAULT_PRUNER,
+        choices=list(PRUNERS),
+        help=f"stops bad trials at an evaluation: median, successive halving, hyperband (default: {DEFAULT_PRUNER})",
+    )
+    parser.add_argument(
+        "--sampler",
+        default=DEFAULT_SAMPLER,
+        choices=list(SAMPLERS),
+        help=f"tpe (independent), multivariate-tpe (one joint model), random (default: {DEFAULT_SAMPLER})",
+    )
     parser.add_argument(
         "--n-startup-trials",
         type=non_negative_int,
@@ -132,6 +155,23 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
 
 
+def search_modes_text() -> str:
+    """Each algorithm's dimensions and ranges in the task and spec modes (``--help``'s epilog)."""
+    lines = [
+        "search spaces (ranges are widened to hold the preset's or config's value; 'log' is a log scale):",
+        "  task: the rollout n_steps * n_envs is 64..8192 steps and at most a quarter of --n-timesteps; batch_size",
+        "  is fitted to the largest divisor of the rollout not above it; use_sde, sde_sample_freq and log_std_init",
+        "  only for Box actions; policy_kwargs.X are keys of policy_kwargs; ent_coef's lowest decade is 0.",
+        "  narrow: the spec ranges, a quarter of their width either side of the preset's value.",
+    ]
+    context = SpaceContext(box_actions=True)
+    for algo in ALGORITHMS:
+        for mode, dimensions in describe_modes(algo, context).items():
+            lines.append(f"  {algo} --search {mode}:")
+            lines += textwrap.wrap("; ".join(dimensions), width=100, initial_indent="    ", subsequent_indent="    ")
+    return "\n".join(lines)
+
+
 def settings_from_args(args: argparse.Namespace, *, command: str = "") -> TuneSettings:
     return TuneSettings(
         algo=args.algo,
@@ -143,6 +183,7 @@ def settings_from_args(args: argparse.Namespace, *, command: str = "") -> TuneSe
         overrides=tuple(args.overrides),
         n_envs=args.n_envs,
         search=args.search,
+        fixed=tuple(args.fixed),
         storage=args.storage,
         study_name=args.study_name,
         output=args.output,
@@ -190,6 +231,8 @@ def canonical_command(args: argparse.Namespace) -> str:
         ("--seed", args.seed),
     ):
         words += [flag, str(value)]
+    if args.fixed:
+        words += ["--fixed", *args.fixed]
     for item in args.enqueue:
         words += ["--enqueue", item]
     for item in args.reference_return:
@@ -237,4 +280,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
 
-__all__ = ["add_tune_arguments", "canonical_command", "main", "run_tune", "settings_from_args"]
+__all__ = ["add_tune_arguments", "canonical_command", "main", "run_tune", "search_modes_text", "settings_from_args"]

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import optuna
+from optuna.exceptions import UpdateFinishedTrialError
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -32,6 +33,7 @@ from sb3_trust.tuning.spaces import SearchSpace
 
 # seeds of a trial: seed + number * n_seeds + k, so that no two trials share one
 RETRIED_TRIAL_KEY = "failed_trial"  # set by Optuna's retry callback on a retried trial: the original number
+BASE_KEY = "base"  # user attribute of the enqueued base trial (trial 0): it trains the base's hyperparameters
 
 
 class TrialFailed(Exception):
@@ -60,13 +62,18 @@ class Objective:
     def __call__(self, trial: optuna.Trial) -> float:
         trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
         hyperparameters = self.space.suggest(trial)
+        if trial.user_attrs.get(BASE_KEY):
+            # the base itself, exactly (a schedule or a None the space cannot hold included); the sampler has
+            # the nearest point of the space in its parameters
+            hyperparameters = {}
+            self.space.record(trial, self.space.base_values())
         number = _original_number(trial)
         seeds = trial_seeds(number, n_seeds=self.n_seeds, seed=self.seed)
         trial.set_user_attr("seeds", seeds)
         try:
             return self.train_and_evaluate(trial, hyperparameters, seeds)
-        except optuna.TrialPruned:
-            raise
+        except (optuna.TrialPruned, UpdateFinishedTrialError):
+            raise  # pruned; or failed by another worker meanwhile (its heartbeat starved), which the worker handles
         except Exception as error:  # a diverging trial must not end the study: record why, and go on
             reason = f"{type(error).__name__}: {error}".splitlines()[0]
             trial.set_user_attr("fail_reason", reason)
@@ -76,7 +83,7 @@ class Objective:
         self, trial: optuna.Trial, hyperparameters: Mapping[str, Any], seeds: Sequence[int]
     ) -> float:
         runs = [
-            replace(base, seed=seed, hyperparameters={**base.hyperparameters, **hyperparameters})
+            replace(base, seed=seed, hyperparameters=with_overrides(base.hyperparameters, hyperparameters))
             for base in self.base_runs
             for seed in seeds
         ]
@@ -104,8 +111,10 @@ class Objective:
                     returns.setdefault(run.env_id, []).append(result.mean_reward)
                 scores.append(self.score(returns))
                 trial.report(scores[-1], step=index)
-                # the last evaluation ends the trial anyway: a complete trial tells the sampler more than a pruned one
-                if index < self.n_evaluations - 1 and trial.should_prune():
+                # the last evaluation ends the trial anyway: a complete trial tells the sampler more than a pruned one;
+                # nor is the base (trial 0): the study then never ends below it
+                prunable = index < self.n_evaluations - 1 and not trial.user_attrs.get(BASE_KEY)
+                if prunable and trial.should_prune():
                     trial.set_user_attr("evaluations", scores)
                     trial.set_user_attr("pruned_at_step", models[0].num_timesteps)
                     raise optuna.TrialPruned(f"evaluation {index + 1}: {scores[-1]:.4g} is below the pruner's bar")
@@ -126,6 +135,14 @@ class Objective:
             (mean,) = means.values()
             return mean
         return float(np.mean([normalized_return(means[env_id], *self.normalization[env_id]) for env_id in means]))
+
+
+def with_overrides(hyperparameters: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """``overrides`` on top of ``hyperparameters``, ``policy_kwargs`` merged key by key."""
+    merged = {**hyperparameters, **overrides}
+    if "policy_kwargs" in overrides:
+        merged["policy_kwargs"] = {**(hyperparameters.get("policy_kwargs") or {}), **overrides["policy_kwargs"]}
+    return merged
 
 
 def _original_number(trial: optuna.Trial) -> int:
@@ -183,6 +200,7 @@ def random_return(run: RunConfig, *, n_episodes: int, seed: int = 0) -> float:
 
 
 __all__ = [
+    "BASE_KEY",
     "Objective",
     "TrialDiverged",
     "TrialFailed",
@@ -190,4 +208,5 @@ __all__ = [
     "normalized_return",
     "random_return",
     "trial_seeds",
+    "with_overrides",
 ]

@@ -18,6 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from sb3_trust.config import RunConfig, to_zoo_entry, zoo_yaml
+from sb3_trust.tuning.objective import BASE_KEY, with_overrides
 from sb3_trust.tuning.spaces import SearchSpace
 
 BEST_FILE = "best.yml"
@@ -28,18 +29,27 @@ PLOTS = ("optimization_history.png", "param_importances.png", "parallel_coordina
 MIN_TRIALS_FOR_IMPORTANCES = 4
 
 
+def trial_hyperparameters(trial: FrozenTrial, space: SearchSpace) -> dict[str, Any]:
+    """The constructor arguments a trial changed from the base, rebuilt from its user attributes (the values it
+    ran, by dimension name); none for the base trial, which trains the base itself."""
+    if trial.user_attrs.get(BASE_KEY):
+        return {}
+    values = {name: trial.user_attrs[name] for name in space.names if name in trial.user_attrs}
+    return space.arguments(values)
+
+
 def best_config(
     study: optuna.Study, space: SearchSpace, base_runs: Sequence[RunConfig], *, command: str = "", output: Path
 ) -> str:
-    """The best trial's hyperparameters on top of the base runs, as a zoo file (one entry per env id), read
-    from the trial's user attributes: constructor argument names only.
+    """The best trial's hyperparameters on top of the base runs, as a zoo file (one entry per env id): constructor
+    argument names only, the network and normalization in ``policy_kwargs``, schedules as ``lin_<value>``.
 
     :raises ValueError: if no trial has completed
     """
     best = study.best_trial
-    hyperparameters = {name: best.user_attrs[name] for name in space.names}
+    hyperparameters = trial_hyperparameters(best, space)
     entries = {
-        run.env_id: to_zoo_entry(replace(run, hyperparameters={**run.hyperparameters, **hyperparameters}))
+        run.env_id: to_zoo_entry(replace(run, hyperparameters=with_overrides(run.hyperparameters, hyperparameters)))
         for run in base_runs
     }
     first = base_runs[0]
@@ -82,8 +92,42 @@ def _cell(value: Any) -> Any:
     return value
 
 
-def write_plots(study: optuna.Study, folder: Path) -> tuple[list[str], list[str]]:
-    """Optimization history, parameter importances and parallel coordinates as PNG files (matplotlib).
+def display_study(study: optuna.Study, space: SearchSpace) -> optuna.Study:
+    """An in-memory copy of the study's complete trials whose parameters are the values they ran, by dimension
+    name (``gamma``, not ``one_minus_gamma``; the minibatch that was fitted to the rollout): what the plots show."""
+    shown = optuna.create_study(direction="maximize", study_name=study.study_name)
+    distributions = {dimension.name: dimension.distribution() for dimension in space.dimensions}
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        params, used = {}, {}
+        for name, distribution in distributions.items():
+            value = trial.user_attrs.get(name)
+            if _holds(distribution, value):
+                params[name], used[name] = value, distribution
+        shown.add_trial(
+            optuna.trial.create_trial(
+                value=trial.value,
+                params=params,
+                distributions=used,
+                intermediate_values=trial.intermediate_values,
+                user_attrs=trial.user_attrs,
+            )
+        )
+    return shown
+
+
+def _holds(distribution: optuna.distributions.BaseDistribution, value: Any) -> bool:
+    """Whether ``value`` lies in ``distribution`` (a base trial's ``None`` or outside label does not)."""
+    if value is None:
+        return False
+    try:
+        return bool(distribution._contains(distribution.to_internal_repr(value)))
+    except (ValueError, TypeError):
+        return False
+
+
+def write_plots(study: optuna.Study, folder: Path, space: SearchSpace | None = None) -> tuple[list[str], list[str]]:
+    """Optimization history, parameter importances and parallel coordinates as PNG files (matplotlib), with the
+    dimensions labelled by argument name when ``space`` is given (:func:`display_study`).
 
     :return: the files written, and a note for each plot left out
     """
@@ -93,25 +137,40 @@ def write_plots(study: optuna.Study, folder: Path) -> tuple[list[str], list[str]
     import matplotlib.pyplot as plt
     from optuna.visualization import matplotlib as optuna_plots
 
-    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    shown = display_study(study, space) if space is not None else study
+    complete = shown.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    n_dimensions = len(space.dimensions) if space is not None else len(study.best_trial.params) if complete else 1
     written: list[str] = []
     skipped: list[str] = []
-    plots: list[tuple[str, Any]] = [("optimization_history.png", optuna_plots.plot_optimization_history)]
+    plots: list[tuple[str, Any, tuple[float, float]]] = [
+        ("optimization_history.png", optuna_plots.plot_optimization_history, (9, 5))
+    ]
     if len(complete) >= MIN_TRIALS_FOR_IMPORTANCES:
         evaluator = optuna.importance.PedAnovaImportanceEvaluator()  # no scikit-learn needed, unlike fANOVA
-        plots.append(("param_importances.png", lambda s: optuna_plots.plot_param_importances(s, evaluator=evaluator)))
+        plots.append(
+            (
+                "param_importances.png",
+                lambda s: optuna_plots.plot_param_importances(s, evaluator=evaluator),
+                (9, max(4.0, 0.35 * n_dimensions + 1.5)),
+            )
+        )
     else:
         skipped.append(
             f"param_importances.png: {len(complete)} complete trials, importances need {MIN_TRIALS_FOR_IMPORTANCES}"
         )
-    plots.append(("parallel_coordinate.png", optuna_plots.plot_parallel_coordinate))
+    # an axis per dimension: about 1.2 inches each, so that neither names nor tick values overlap
+    plots.append(("parallel_coordinate.png", optuna_plots.plot_parallel_coordinate, (max(9, 1.2 * n_dimensions), 6)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExperimentalWarning)  # Optuna's matplotlib plots are "experimental"
         warnings.simplefilter("ignore", UserWarning)  # identical axis limits for a parameter that never varied
-        for name, plot in plots:
-            axes = plot(study)
+        for name, plot, size in plots:
+            axes = plot(shown)
             figure = axes.figure if hasattr(axes, "figure") else axes.flat[0].figure
-            figure.set_size_inches(9, 5)
+            figure.set_size_inches(*size)
+            if name == "parallel_coordinate.png":
+                for label in axes.get_xticklabels():
+                    label.set_rotation(30)
+                    label.set_horizontalalignment("right")
             figure.tight_layout()
             figure.savefig(folder / name, dpi=100)
             plt.close(figure)
@@ -120,7 +179,7 @@ def write_plots(study: optuna.Study, folder: Path) -> tuple[list[str], list[str]
 
 
 def summary_table(study: optuna.Study, space: SearchSpace, *, top: int = 10) -> Table:
-    """The best ``top`` trials (then the rest, counted), with their hyperparameters by argument name."""
+    """The best ``top`` trials (then the rest, counted): value, last evaluation, where the trial came from."""
     trials = study.get_trials(deepcopy=False)
     counts = {state: sum(trial.state == state for trial in trials) for state in TrialState}
     caption = ", ".join(f"{count} {state.name.lower()}" for state, count in counts.items() if count)
@@ -129,8 +188,6 @@ def summary_table(study: optuna.Study, space: SearchSpace, *, top: int = 10) -> 
     table.add_column("state")
     table.add_column("value", justify="right")
     table.add_column("final", justify="right")
-    for name in space.names:
-        table.add_column(name, justify="right")
     table.add_column("note")
 
     def order(trial: FrozenTrial) -> tuple[int, float]:
@@ -144,9 +201,22 @@ def summary_table(study: optuna.Study, space: SearchSpace, *, top: int = 10) -> 
             trial.state.name.lower(),
             _number(trial.value),
             _number(trial.user_attrs.get("final_return")),
-            *(_number(trial.user_attrs.get(name)) for name in space.names),
-            str(note)[:60],
+            str(note)[:80],
         )
+    return table
+
+
+def best_table(study: optuna.Study, space: SearchSpace) -> Table:
+    """The best trial's value of every dimension beside the base's (trial 0's)."""
+    best = study.best_trial
+    base = space.base_values()
+    table = Table(title=f"best trial {best.number}: {_number(best.value)}")
+    table.add_column("hyperparameter")
+    table.add_column("best", justify="right")
+    table.add_column("base", justify="right")
+    for dimension in space.dimensions:
+        shown = f"policy_kwargs.{dimension.name}" if dimension.target == "policy" else dimension.name
+        table.add_row(shown, _number(best.user_attrs.get(dimension.name)), _number(base.get(dimension.name)))
     return table
 
 
@@ -160,6 +230,19 @@ def _number(value: Any) -> str:
 
 def print_summary(console: Console, study: optuna.Study, space: SearchSpace) -> None:
     console.print(summary_table(study, space))
+    if study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        console.print(best_table(study, space))
 
 
-__all__ = ["BEST_FILE", "PLOTS", "TRIALS_FILE", "best_config", "summary_table", "write_plots", "write_trials_csv"]
+__all__ = [
+    "BEST_FILE",
+    "PLOTS",
+    "TRIALS_FILE",
+    "best_config",
+    "best_table",
+    "display_study",
+    "summary_table",
+    "trial_hyperparameters",
+    "write_plots",
+    "write_trials_csv",
+]

@@ -18,9 +18,10 @@ study and retries their trials).
 Budgets: ``n_trials`` trials for this command, handed to its worker processes one ticket per trial (so J
 workers run exactly ``n_trials`` between them, however long each trial takes; the ticket of a trial whose worker
 died goes to its retry); ``max_trials`` finished (complete or pruned) trials in the whole study, across every
-worker on every host (Optuna's ``MaxTrialsCallback``, plus a check before each trial starts that counts running
-trials too, so that workers do not overshoot, and waits while they fill the budget, so that a failing one does
-not leave the study short); ``timeout``: no trial starts after it (a running trial is finished).
+worker on every host (a check before each trial starts that counts running trials too, and waits while they fill
+the budget, so that a failing one does not leave the study short; and a check after the trial is created, which
+closes it unrun if trials started before it, by number, already fill the budget, so that workers that looked at
+the study at the same moment do not overshoot); ``timeout``: no trial starts after it (a running trial is finished).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import multiprocessing.connection
 import os
 import random
 import signal
+import sys
 import threading
 import time
 import warnings
@@ -45,9 +47,10 @@ import optuna
 import torch as th
 from optuna.exceptions import ExperimentalWarning, StorageInternalError, UpdateFinishedTrialError
 from optuna.storages import BaseStorage, JournalStorage, RDBStorage
-from optuna.storages._heartbeat import BaseHeartbeat  # the journal storage has no heartbeat of its own
+
+# the journal storage has no heartbeat of its own; the worker loop runs Optuna's heartbeat thread itself
+from optuna.storages._heartbeat import BaseHeartbeat, get_heartbeat_thread
 from optuna.storages.journal import JournalFileBackend
-from optuna.study import MaxTrialsCallback
 from optuna.trial import FrozenTrial, TrialState
 from sqlalchemy.exc import IntegrityError, ProgrammingError
 
@@ -70,10 +73,12 @@ RDB_ATTEMPTS = 5
 # how often a worker waiting for the running trials (max_trials) looks at the study again
 WAIT_SECONDS = 1.0
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
-# a worker process's messages to its supervisor: a ticket request, and (_STARTED, trial id)
-_TICKET, _STARTED = "ticket", "started"
-PRUNERS = ("median", "halving", "none")
-SAMPLERS = ("tpe", "random")
+# a worker process's messages to its supervisor: a ticket request, a ticket given back, and (_STARTED, trial id)
+_TICKET, _RETURNED, _STARTED = "ticket", "returned", "started"
+PROG = "sb3-trust tune"
+PRUNERS = ("median", "halving", "hyperband", "none")
+SAMPLERS = ("tpe", "multivariate-tpe", "random")
+DEFAULT_SAMPLER, DEFAULT_PRUNER = "tpe", "median"
 
 
 class HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
@@ -202,20 +207,33 @@ def _redacted(url: str) -> str:
 
 
 def make_sampler(name: str, *, n_startup_trials: int, seed: int | None) -> optuna.samplers.BaseSampler:
+    """``tpe`` (independent TPE), ``multivariate-tpe`` (one joint model of the dimensions, grouped by which
+    conditional ones a trial has) or ``random``."""
     if name == "random":
         return optuna.samplers.RandomSampler(seed=seed)
+    multivariate = name == "multivariate-tpe"
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExperimentalWarning)  # constant_liar
+        warnings.simplefilter("ignore", ExperimentalWarning)  # constant_liar, multivariate, group
         # constant liar: running trials count as bad, so parallel workers do not all propose the same point
-        return optuna.samplers.TPESampler(n_startup_trials=n_startup_trials, seed=seed, constant_liar=True)
+        return optuna.samplers.TPESampler(
+            n_startup_trials=n_startup_trials,
+            seed=seed,
+            constant_liar=True,
+            multivariate=multivariate,
+            group=multivariate,  # gSDE's sde_sample_freq exists only in trials with use_sde
+        )
 
 
 def make_pruner(name: str, *, n_startup_trials: int, n_evaluations: int) -> optuna.pruners.BasePruner:
+    """``median``, ``halving`` (successive halving) or ``hyperband`` over a trial's ``n_evaluations``, or ``none``."""
     if name == "median":
         # as RL Zoo: no pruning before n_startup_trials trials have finished, nor in the first third of a trial
         return optuna.pruners.MedianPruner(n_startup_trials=n_startup_trials, n_warmup_steps=n_evaluations // 3)
     if name == "halving":
-        return optuna.pruners.SuccessiveHalvingPruner()
+        # rungs after the 2nd, 4th (and 10th) evaluation (steps count from 0): the best third goes on
+        return optuna.pruners.SuccessiveHalvingPruner(min_resource=1, reduction_factor=3, min_early_stopping_rate=0)
+    if name == "hyperband":
+        return optuna.pruners.HyperbandPruner(min_resource=1, max_resource=n_evaluations, reduction_factor=3)
     return optuna.pruners.NopPruner()
 
 
@@ -261,6 +279,10 @@ class Tickets(Protocol):
         """Say which trial the last ticket went to (its storage id)."""
         ...
 
+    def give_back(self) -> None:
+        """Return the last ticket: its trial did not count (over ``max_trials``, or taken over by another worker)."""
+        ...
+
 
 class LocalTickets:
     """The trial budget of a single in-process worker."""
@@ -276,6 +298,9 @@ class LocalTickets:
 
     def started(self, trial_id: int) -> None:
         pass
+
+    def give_back(self) -> None:
+        self.count += 1
 
 
 class _PipeTickets:
@@ -295,6 +320,10 @@ class _PipeTickets:
     def started(self, trial_id: int) -> None:
         with contextlib.suppress(OSError):
             self.connection.send((_STARTED, trial_id))
+
+    def give_back(self) -> None:
+        with contextlib.suppress(OSError):
+            self.connection.send(_RETURNED)
 
 
 def create_or_load(
@@ -340,21 +369,6 @@ def run_worker(
     th.set_num_threads(1)  # the networks are small: one thread per worker is faster than several fighting
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = spec.load(worker=worker)
-    storage = study._storage
-    callbacks: list[Callable[[optuna.Study, FrozenTrial], None]] = []
-    if spec.max_trials is not None:
-        callbacks.append(MaxTrialsCallback(spec.max_trials, states=FINISHED))
-    if on_trial_end is not None:
-        callbacks.append(on_trial_end)
-
-    def objective(trial: optuna.Trial) -> float:
-        # one heartbeat before the supervisor hears of the trial, so that a trial it waits for can go stale
-        # (Optuna's heartbeat thread records its first beat concurrently with this)
-        if isinstance(storage, BaseHeartbeat) and storage.get_heartbeat_interval() is not None:
-            storage.record_heartbeat(trial._trial_id)
-        tickets.started(trial._trial_id)
-        return spec.objective(trial)
-
     while not _past(spec.deadline):
         room = _room(study, spec.max_trials)
         if room == "full":
@@ -367,7 +381,80 @@ def run_worker(
             continue
         if not tickets.take():
             break
-        study.optimize(objective, n_trials=1, catch=(TrialFailed,), callbacks=callbacks)
+        trial = run_trial(study, spec, tickets)
+        if trial is not None and on_trial_end is not None:
+            on_trial_end(study, trial)
+
+
+def run_trial(study: optuna.Study, spec: StudySpec, tickets: Tickets) -> FrozenTrial | None:
+    """One trial, asked and told here rather than in ``study.optimize``, for the two cases Optuna's loop gets wrong
+    with many workers:
+
+    - another worker started a trial between this one's look at ``max_trials`` and its own ask: the new trial is
+      over budget, so it is closed at once as failed with ``fail_reason`` ``not run: ...`` and the ticket goes back
+      (``max_trials`` counts the trials that started before it, by number, which every worker sees alike);
+    - the trial was failed by another worker while it ran (its heartbeat starved: the process was stopped or
+      starved of CPU for three intervals) and queued again: its result is dropped with one line on stderr, not
+      Optuna's traceback, and the ticket goes back for the retry.
+
+    :return: the finished trial, or ``None`` if it did not count (over budget, or taken over)
+    """
+    storage = study._storage
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)  # what study.optimize does before each trial
+    with warnings.catch_warnings():
+        # Optuna warns that heartbeats are meant for study.optimize: this loop runs the heartbeat thread itself
+        warnings.filterwarnings("ignore", message="Heartbeat of storage", category=UserWarning)
+        trial = study.ask()
+    if spec.max_trials is not None and _n_before(study, trial.number) >= spec.max_trials:
+        trial.set_user_attr("fail_reason", f"not run: --max-trials {spec.max_trials} reached by trials started before")
+        study.tell(trial, state=TrialState.FAIL)
+        tickets.give_back()
+        return None
+    value: float | None = None
+    state = TrialState.COMPLETE
+    with get_heartbeat_thread(trial._trial_id, storage):
+        # one heartbeat before the supervisor hears of the trial, so that a trial it waits for can go stale
+        # (the heartbeat thread records its first beat concurrently with this)
+        if isinstance(storage, BaseHeartbeat) and storage.get_heartbeat_interval() is not None:
+            storage.record_heartbeat(trial._trial_id)
+        tickets.started(trial._trial_id)
+        try:
+            value = spec.objective(trial)
+        except optuna.TrialPruned:
+            state = TrialState.PRUNED
+        except TrialFailed:
+            state = TrialState.FAIL
+        except UpdateFinishedTrialError:
+            state = TrialState.FAIL  # the storage says who finished it: checked below
+        except BaseException:  # Ctrl-C, SIGTERM: the trial fails, as in Optuna's loop, and the worker stops
+            with contextlib.suppress(UpdateFinishedTrialError):
+                study.tell(trial, state=TrialState.FAIL)
+            raise
+    try:
+        if storage.get_trial(trial._trial_id).state != TrialState.RUNNING:
+            raise UpdateFinishedTrialError(trial.number)
+        if state == TrialState.COMPLETE:
+            study.tell(trial, value)
+        else:
+            study.tell(trial, state=state)
+    except UpdateFinishedTrialError:
+        print(
+            f"{PROG}: note: trial {trial.number} was failed by another worker while this one ran it (no heartbeat "
+            f"for {GRACE_INTERVALS} intervals: the process was stopped or starved); its result is dropped and its "
+            "retry runs it again",
+            file=sys.stderr,
+        )
+        tickets.give_back()
+        return None
+    return storage.get_trial(trial._trial_id)
+
+
+def _n_before(study: optuna.Study, number: int) -> int:
+    """Trials numbered below ``number`` that count towards ``max_trials``: finished, running, or queued."""
+    states = (*FINISHED, TrialState.RUNNING, TrialState.WAITING)
+    return sum(trial.number < number for trial in study.get_trials(deepcopy=False, states=states))
 
 
 def _room(study: optuna.Study, max_trials: int | None) -> str:
@@ -510,6 +597,9 @@ class _Supervisor:
             worker.holds_ticket, worker.trial_id = False, None  # its previous trial, if any, is over
             if worker.process.is_alive():
                 self.waiting.append(worker)
+        elif message == _RETURNED:
+            self.remaining += worker.holds_ticket
+            worker.holds_ticket, worker.trial_id = False, None
         else:
             _, worker.trial_id = message
 
@@ -591,6 +681,8 @@ def _death(exit_code: int) -> str:
 
 
 __all__ = [
+    "DEFAULT_PRUNER",
+    "DEFAULT_SAMPLER",
     "JOURNAL_FILE",
     "PRUNERS",
     "SAMPLERS",
@@ -601,6 +693,7 @@ __all__ = [
     "make_pruner",
     "make_sampler",
     "open_storage",
+    "run_trial",
     "run_worker",
     "run_workers",
 ]

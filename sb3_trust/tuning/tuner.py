@@ -23,11 +23,13 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from sb3_trust.config import BadInput, RunConfig, to_zoo_entry
 from sb3_trust.presets import PRESETS
-from sb3_trust.training import build_model, resolve_run_config
-from sb3_trust.tuning.objective import Objective, random_return
+from sb3_trust.training import build_model, open_env, resolve_run_config
+from sb3_trust.tuning.objective import BASE_KEY, Objective, random_return
 from sb3_trust.tuning.report import BEST_FILE, TRIALS_FILE, best_config, print_summary, write_plots, write_trials_csv
 from sb3_trust.tuning.spaces import SEARCH_MODES, SearchMode, SearchSpace, search_space
 from sb3_trust.tuning.study import (
+    DEFAULT_PRUNER,
+    DEFAULT_SAMPLER,
     FINISHED,
     JOURNAL_FILE,
     PRUNERS,
@@ -62,8 +64,11 @@ class TuneSettings:
     """``KEY=VALUE`` on top of preset and config: fixed values (or the base value of a searched argument)."""
     n_envs: int | None = None
     """Environments stepped together in every trial."""
-    search: SearchMode = "full"
-    """``full``: the specification's ranges; ``narrow``: half as wide, centred on the base."""
+    search: SearchMode = "task"
+    """``task``: every hyperparameter that decides learning (:data:`~sb3_trust.tuning.spaces.TASK_SPACES`);
+    ``spec``: the specification's ranges; ``narrow``: the specification's, half as wide, centred on the base."""
+    fixed: tuple[str, ...] = ()
+    """Dimensions of the search not to search: the base's value is kept."""
     storage: str | None = None
     """Optuna RDB URL, or a journal file path; default: ``study.journal`` in the output folder."""
     study_name: str | None = None
@@ -78,8 +83,10 @@ class TuneSettings:
     """Evaluations during a trial's training, each reported to the pruner."""
     n_eval_episodes: int = 5
     """Deterministic episodes per evaluation (per seed)."""
-    pruner: str = "median"
-    sampler: str = "tpe"
+    pruner: str = DEFAULT_PRUNER
+    """``median``, ``halving``, ``hyperband`` or ``none``."""
+    sampler: str = DEFAULT_SAMPLER
+    """``tpe``, ``multivariate-tpe`` or ``random``."""
     n_startup_trials: int = 5
     """Random trials before TPE models the results, and trials finished before the median pruner prunes."""
     timeout: float | None = None
@@ -193,10 +200,11 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
     if len(settings.env_ids) > 1:
         spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
     if created:
-        base = plan.base_runs[0].hyperparameters
-        study.enqueue_trial(plan.space.parameters(base), user_attrs={"source": f"preset {settings.preset}"})
+        base_values = plan.space.base_values()
+        source = f"config {settings.config_path}" if settings.config_path else f"preset {settings.preset}"
+        study.enqueue_trial(plan.space.parameters(base_values), user_attrs={"source": source, BASE_KEY: True})
         for changes in plan.enqueued:
-            study.enqueue_trial(plan.space.parameters({**base, **changes}), user_attrs={"source": "--enqueue"})
+            study.enqueue_trial(plan.space.parameters({**base_values, **changes}), user_attrs={"source": "--enqueue"})
 
     outcome = WorkersOutcome(exit_codes=[], crashes=[], notes=[])
     with _progress(console, settings) as progress:
@@ -223,7 +231,7 @@ def _report(
     output = plan.output
     write_trials_csv(study, output / TRIALS_FILE)
     files = [TRIALS_FILE]
-    plots, notes = write_plots(study, output)
+    plots, notes = write_plots(study, output, plan.space)
     notes = [*workers.notes, *notes]
     files += plots
     if study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
@@ -305,7 +313,16 @@ def _plan(settings: TuneSettings) -> _Plan:
     )
     first = base_runs[0]
     try:
-        space = search_space(settings.algo, first.hyperparameters, mode=settings.search, n_envs=first.n_envs)
+        space = search_space(
+            settings.algo,
+            first.hyperparameters,
+            mode=settings.search,
+            n_envs=first.n_envs,
+            box_actions=all(_box_actions(run) for run in base_runs),
+            n_timesteps=settings.n_timesteps,
+            policy=first.policy,
+            fixed=settings.fixed,
+        )
     except ValueError as error:
         raise BadInput(str(error)) from error
     for run in base_runs:  # the base must build (bad hyperparameters are caught before any trial)
@@ -336,6 +353,14 @@ def _plan(settings: TuneSettings) -> _Plan:
         output=output,
         storage_url=storage_url,
     )
+
+
+def _box_actions(run: RunConfig) -> bool:
+    env = open_env(run.env_id, run.env_wrappers)
+    try:
+        return isinstance(env.action_space, gym.spaces.Box)
+    finally:
+        env.close()
 
 
 def _check_positive(name: str, value: Any) -> None:

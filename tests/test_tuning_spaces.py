@@ -1,0 +1,173 @@
+"""The task search space: every sampled trial constructs, its constraints hold by construction, and each
+dimension maps to constructor arguments and back through ``best.yml``; a tiny study in each search mode.
+
+Sampling uses Optuna's seeded ``RandomSampler`` (40 trials per algorithm, action space and ``n_envs``), so the
+same points are checked every run; constructing the models builds the networks but trains nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import optuna
+import pytest
+import yaml
+from stable_baselines3.common.utils import LinearSchedule
+from torch import nn
+
+from sb3_trust.config import RunConfig, to_zoo_entry, zoo_yaml
+from sb3_trust.training import ALGORITHMS, make_env, resolve_run_config
+from sb3_trust.tuning.cli import main
+from sb3_trust.tuning.objective import with_overrides
+from sb3_trust.tuning.spaces import (
+    MAX_ROLLOUT,
+    MIN_ROLLOUT,
+    SCHEDULE_DIMENSION,
+    SpaceContext,
+    fit_batch_size,
+    net_arch_label,
+    rollout_n_steps,
+    search_space,
+)
+
+ENVS = {"box": "Pendulum-v1", "discrete": "CartPole-v1"}
+N_TIMESTEPS = 20_000  # rollouts of at most 20_000 / 4 = 5_000 steps
+N_SAMPLES = 40
+
+
+def sampled(algo: str, actions: str, n_envs: int) -> tuple[RunConfig, object, list[tuple[dict, dict]]]:
+    """The base run, its task space, and N_SAMPLES (recorded values, constructor arguments) pairs."""
+    run = resolve_run_config(algo=algo, env_id=ENVS[actions], preset="default", n_timesteps=N_TIMESTEPS, n_envs=n_envs)
+    space = search_space(
+        algo, run.hyperparameters, n_envs=n_envs, box_actions=actions == "box", n_timesteps=N_TIMESTEPS
+    )
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    samples = []
+    for _ in range(N_SAMPLES):
+        trial = study.ask()
+        arguments = space.suggest(trial)
+        study.tell(trial, 0.0)
+        samples.append((dict(study.trials[-1].user_attrs), arguments))
+    return run, space, samples
+
+
+@pytest.mark.parametrize("n_envs", [1, 3])
+@pytest.mark.parametrize("actions", ["box", "discrete"])
+@pytest.mark.parametrize("algo", ["ppo", "trpo", "a2c"])
+def test_every_sampled_trial_constructs_and_keeps_the_constraints(algo, actions, n_envs):
+    run, space, samples = sampled(algo, actions, n_envs)
+    env = make_env(run.env_id, n_envs=n_envs, seed=0)
+    for recorded, arguments in samples:
+        hyperparameters = with_overrides(run.hyperparameters, arguments)
+        rollout = hyperparameters["n_steps"] * n_envs
+        if algo != "a2c":  # PPO and TRPO: rollouts of 64..8192 steps that fit four times into the trial, or the
+            # base's own (the preset's 2048 steps: 6144 with 3 envs), to which the range is widened
+            base_rollout = hyperparameters["n_steps"] == run.hyperparameters["n_steps"]
+            assert MIN_ROLLOUT <= rollout <= min(MAX_ROLLOUT, N_TIMESTEPS // 4) or base_rollout
+            batch_size = hyperparameters["batch_size"]
+            assert rollout % batch_size == 0, (rollout, batch_size)
+            assert batch_size <= rollout
+            assert recorded["batch_size"] == batch_size  # the fitted minibatch is what the trial records
+        if actions == "discrete":
+            assert not hyperparameters["use_sde"]
+            assert not {"use_sde", "sde_sample_freq", "log_std_init"} & set(recorded)
+        elif not recorded["use_sde"]:
+            assert "sde_sample_freq" not in recorded  # asked only with gSDE
+        for dimension in space.dimensions:  # every recorded value lies in its dimension
+            if dimension.name in recorded and dimension.name != "batch_size":  # fitted to the rollout: above
+                assert dimension.contains(recorded[dimension.name]), (dimension.describe(), recorded)
+        # the recorded values give the arguments back (best.yml is built from them)
+        assert space.values(arguments) == recorded
+        model = ALGORITHMS[algo](run.policy, env, seed=0, device="cpu", **hyperparameters)
+        assert model.n_steps == hyperparameters["n_steps"]
+    env.close()
+    # over 40 trials every choice of a few dimensions comes up, so the space is really searched
+    assert {recorded["net_arch"] for recorded, _ in samples} == {
+        "64-64",
+        "128-128",
+        "256-256",
+        "400-300",
+        "256-256-256",
+    }
+    if actions == "box":
+        assert {recorded["use_sde"] for recorded, _ in samples} == {False, True}
+
+
+@pytest.mark.parametrize("algo", ["ppo", "trpo", "a2c"])
+def test_each_dimension_maps_to_constructor_arguments_and_back_through_best_yml(algo, tmp_path):
+    run, space, samples = sampled(algo, "box", 1)
+    names = set(ALGORITHMS[algo].__init__.__code__.co_varnames)
+    for index, (recorded, arguments) in enumerate(samples[:10]):
+        # constructor arguments, and policy_kwargs keys under policy_kwargs
+        assert set(arguments) - {"policy_kwargs"} <= names
+        trained = replace(run, hyperparameters=with_overrides(run.hyperparameters, arguments))
+        path = tmp_path / f"best_{index}.yml"
+        path.write_text(zoo_yaml({run.env_id: to_zoo_entry(trained)}))
+        text = path.read_text()
+        assert "one_minus" not in text
+        assert SCHEDULE_DIMENSION not in text
+        if recorded.get(SCHEDULE_DIMENSION) == "linear":
+            assert "learning_rate: lin_" in text
+        back = resolve_run_config(algo=algo, env_id=run.env_id, config_path=path)
+        assert space.values(back.hyperparameters) == recorded
+        if recorded.get(SCHEDULE_DIMENSION) == "linear":
+            assert isinstance(back.hyperparameters["learning_rate"], LinearSchedule)
+        activation = back.hyperparameters["policy_kwargs"]["activation_fn"]
+        assert activation is {"tanh": nn.Tanh, "relu": nn.ReLU}[recorded["activation_fn"]]
+        entry = yaml.safe_load(text)[run.env_id]
+        assert "net_arch=" in entry["policy_kwargs"]
+        assert "activation_fn=nn." in entry["policy_kwargs"]
+
+
+def test_minibatches_and_rollouts_by_hand():
+    # 3 envs x 32 steps = 96; the largest divisor of 96 not above 64 is 48
+    assert fit_batch_size(64, 96) == 48
+    assert fit_batch_size(4096, 256) == 256  # a minibatch never exceeds the rollout
+    assert fit_batch_size(32, 640) == 32
+    # n_envs 8: n_steps 8..1024 give rollouts of 64..8192; 100k steps per trial allows up to 25k, so all of them
+    assert rollout_n_steps(SpaceContext(n_envs=8, n_timesteps=100_000)) == (8, 16, 32, 64, 128, 256, 512, 1024)
+    # n_envs 1 and 20k steps per trial: rollouts up to 5000 steps, so n_steps 64..4096
+    assert rollout_n_steps(SpaceContext(n_envs=1, n_timesteps=20_000)) == (64, 128, 256, 512, 1024, 2048, 4096)
+    assert net_arch_label({"pi": [64, 64], "vf": [64, 64]}) == "64-64"
+    assert net_arch_label({"pi": [64], "vf": [256]}) == "pi:64,vf:256"
+
+
+def test_a_shipped_config_is_trial_0_exactly_even_where_the_space_cannot_hold_it():
+    # RL Zoo's CartPole entry, shipped in zoo_configs/ppo.yml: clip_range lin_0.2, learning_rate lin_0.001,
+    # 8 envs x 32 steps. The task space searches clip_range as a constant, so trial 0's parameters hold the nearest
+    # point (0.2), while trial 0 trains the entry itself (user attribute "base"; see Objective)
+    run = resolve_run_config(algo="ppo", env_id="CartPole-v1", config_path=Path("zoo_configs/ppo.yml"))
+    space = search_space("ppo", run.hyperparameters, n_envs=run.n_envs, n_timesteps=100_000)
+    values = space.base_values()
+    assert (values["n_steps"], values["batch_size"], values["n_epochs"]) == (32, 256, 20)
+    assert (values["learning_rate"], values[SCHEDULE_DIMENSION], values["clip_range"]) == (0.001, "linear", 0.2)
+    assert values["ent_coef"] == 0.0
+    assert space.parameters(values)["ent_coef"] == 1e-6
+    assert space.dimension("ent_coef").from_parameter(1e-6) == 0.0
+
+
+# a probe of the tuning tests' kind: 2 trials of 128 steps (2 rollouts of 64) on CartPole
+TINY = [
+    "--algo", "ppo", "--env", "CartPole-v1", "--n-timesteps", "128", "--n-evaluations", "2", "--n-eval-episodes",
+    "1", "--n-trials", "2", "--no-progress-bar", "--device", "cpu", "-p", "n_steps=64", "batch_size=32",
+    "policy_kwargs=dict(net_arch=[8])",
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("mode", ["task", "spec", "narrow"])
+def test_a_tiny_study_in_each_search_mode(mode, tmp_path):
+    assert main([*TINY, "--search", mode, "--output", str(tmp_path)]) == 0
+    best = yaml.safe_load((tmp_path / "best.yml").read_text())["CartPole-v1"]
+    assert "one_minus_gamma" not in best
+    assert SCHEDULE_DIMENSION not in best
+    study = optuna.load_study(
+        study_name=f"ppo-CartPole-v1-default-{mode}",
+        storage=optuna.storages.JournalStorage(
+            optuna.storages.journal.JournalFileBackend(str(tmp_path / "study.journal"))
+        ),
+    )
+    assert len(study.trials) == 2
+    assert study.trials[0].user_attrs["source"] == "preset default"
+    searched = {"task": 15, "spec": 6, "narrow": 6}[mode]  # PPO on discrete actions: no gSDE in task
+    assert len(study.user_attrs["search_space"]) == searched
