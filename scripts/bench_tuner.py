@@ -325,7 +325,9 @@ def bootstrap_difference(a: list[float], b: list[float], *, n: int = 10_000, see
 
 
 def compare(args: argparse.Namespace) -> None:
-    tasks = [task for task in (TINY_TASKS if args.tiny else TASKS) if not args.tasks or task.name in args.tasks]
+    tasks = [task for task in TASKS if not args.tasks or task.name in args.tasks]
+    if args.tiny:  # the same code paths at 2 trials of 2048 steps
+        tasks = [Task(t.algo, t.env_id, 2048, 2) for t in tasks] if args.tasks else list(TINY_TASKS)
     rows = Rows(args.output / "tuner.csv", COMPARE_COLUMNS, append=args.append)
     configs = args.output / "tuner_configs"
     configs.mkdir(parents=True, exist_ok=True)
@@ -420,7 +422,7 @@ SEARCH_SETTINGS = (
 def search(args: argparse.Namespace) -> None:
     rows = Rows(args.output / "tuner_search.csv", SEARCH_COLUMNS, append=args.append)
     commit = os.environ.get("SB3_TRUST_BENCH_COMMIT") or git_commit()
-    for repeat in range(args.repeats):
+    for repeat in range(args.first_repeat, args.repeats):
         for task in SEARCH_TASKS:
             for sampler, pruner in SEARCH_SETTINGS:
                 key = {"env_id": task.env_id, "sampler": sampler, "pruner": pruner, "repeat": repeat}
@@ -483,13 +485,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("mode", nargs="?", default="compare", choices=["compare", "search"])
     parser.add_argument("--tasks", nargs="+", metavar="ALGO:ENV", help="compare only these tasks")
-    parser.add_argument("--tiny", action="store_true", help="compare: 2 tasks, 2 trials of 2048 steps, 2 seeds")
+    parser.add_argument(
+        "--tiny", action="store_true", help="compare: 2 trials of 2048 steps, 2 seeds (of --tasks, or of 2 tasks)"
+    )
     parser.add_argument("--n-evaluations", type=int, default=5, help="evaluations per trial (both tuners)")
     parser.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation while tuning")
     parser.add_argument("--n-jobs", type=int, default=2, help="sb3-trust: processes; RL Zoo: threads")
     parser.add_argument("--seeds", type=int, default=5, help="fresh seeds the found configs are retrained with")
     parser.add_argument("--episodes", type=int, default=10, help="deterministic episodes per re-evaluation")
     parser.add_argument("--repeats", type=int, default=2, help="search: studies per sampler and pruner and task")
+    parser.add_argument("--first-repeat", type=int, default=0, help="search: start at this repeat")
     parser.add_argument("--output", type=Path, default=RESULTS)
     parser.add_argument("--append", action="store_true", help="keep the CSV's rows and skip their units")
     args = parser.parse_args()

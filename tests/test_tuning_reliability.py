@@ -253,7 +253,8 @@ def test_a_worker_killed_in_a_trial_is_retried_and_the_study_holds_n_trials(stor
     assert [trial.state for trial in trials].count(TrialState.COMPLETE) == 4
     assert [trial.number for trial in trials if trial.state != TrialState.COMPLETE] == [killed.number]
     assert_retried(trials, killed)
-    assert len(trials[killed.number].params) == 6  # killed while it trained: every parameter drawn and retried
+    # killed while it trained: every parameter drawn (as many as the enqueued trial 0 has) and retried
+    assert len(trials[killed.number].params) == len(trials[0].params)
     if HEARTBEAT_KEY in trials[killed.number].system_attrs:  # the journal's heartbeat (RDB keeps its own table)
         # failed once its last heartbeat was older than the grace period (3 intervals), not before
         failed_at = trials[killed.number].datetime_complete
@@ -263,6 +264,30 @@ def test_a_worker_killed_in_a_trial_is_retried_and_the_study_holds_n_trials(stor
         )
     assert f"worker process {pid} was killed by SIGKILL in trial {killed.number}: failed through" in output
     assert "study 'reliability' created: 5 trials in total" in output
+
+
+def test_a_worker_whose_heartbeat_starves_drops_its_trial_in_one_line(tmp_path):
+    # a worker stopped (SIGSTOP) in a trial for longer than 3 heartbeats: the other worker takes it for dead, fails
+    # its trial and runs the retry. When the stopped worker goes on, its trial is no longer its own: before the fix
+    # it printed Optuna's traceback (UpdateFinishedTrialError, then "Should not reach") and its process crashed
+    url = str(tmp_path / "study.journal")
+    study = Study(url)
+    command = start(tmp_path / "out", "--storage", url, "--n-trials", "4", "--n-jobs", "2")
+    wait_for(lambda: len(worker_processes(command.pid)) == 2, "the command's 2 worker processes")
+    stopped, pid = wait_for(lambda: stop_a_worker_in_a_trial(study, command), "a worker process in a trial")
+    wait_for(lambda: study.trials()[stopped.number].state == TrialState.FAIL, "the other worker failing the trial")
+    os.kill(pid, signal.SIGCONT)
+    STOPPED.remove(pid)
+    output = finish(command, tmp_path / "out")
+
+    assert "Traceback" not in output
+    note = f"sb3-trust tune: note: trial {stopped.number} was failed by another worker while this one ran it"
+    assert output.count(note) == 1, output
+    trials = study.trials()
+    assert_retried(trials, stopped)
+    # its ticket went back: the command still ran 4 trials to completion, plus the one taken over
+    assert [trial.number for trial in trials] == list(range(5))
+    assert [trial.state for trial in trials].count(TrialState.COMPLETE) == 4
 
 
 def test_a_journal_trial_whose_worker_died_before_its_first_heartbeat_goes_stale(tmp_path):

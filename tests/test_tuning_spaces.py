@@ -7,6 +7,7 @@ same points are checked every run; constructing the models builds the networks b
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -171,3 +172,29 @@ def test_a_tiny_study_in_each_search_mode(mode, tmp_path):
     assert study.trials[0].user_attrs["source"] == "preset default"
     searched = {"task": 15, "spec": 6, "narrow": 6}[mode]  # PPO on discrete actions: no gSDE in task
     assert len(study.user_attrs["search_space"]) == searched
+
+
+def test_the_python_entry_tunes_and_documents_every_setting(tmp_path):
+    import dataclasses
+
+    from rich.console import Console
+
+    from sb3_trust.tuning import TuneResult, TuneSettings, tune
+
+    # the API reference is generated from these docstrings: every field has its :param:
+    for cls in (TuneSettings, TuneResult):
+        for item in dataclasses.fields(cls):
+            assert f":param {item.name}:" in (cls.__doc__ or ""), (cls.__name__, item.name)
+    for name in ("settings", "console"):
+        assert f":param {name}:" in (tune.__doc__ or "")
+    settings = TuneSettings(
+        algo="ppo", env_ids=("CartPole-v1",), n_trials=2, n_timesteps=128, n_evaluations=2, n_eval_episodes=1,
+        overrides=("n_steps=64", "batch_size=32", "policy_kwargs=dict(net_arch=[8])"), output=str(tmp_path),
+        progress_bar=False, device="cpu",
+    )  # fmt: skip
+    with open(os.devnull, "w") as devnull:
+        result = tune(settings, console=Console(file=devnull))
+    assert result.created
+    assert result.n_complete == 2
+    assert result.best_yml == tmp_path / "best.yml"
+    assert result.best_yml.is_file()

@@ -46,82 +46,119 @@ from sb3_trust.tuning.study import (
 
 @dataclass(frozen=True, kw_only=True)
 class TuneSettings:
-    """Everything ``sb3-trust tune`` takes (the command line's options, by the same names)."""
+    """Everything ``sb3-trust tune`` takes, by the command line's option names (``--n-trials`` is ``n_trials``).
+
+    Example (in a script; the worker processes are spawned, so keep the call under ``if __name__ == "__main__":``)::
+
+        from sb3_trust.tuning import TuneSettings, tune
+
+        result = tune(TuneSettings(algo="ppo", env_ids=("Pendulum-v1",), n_trials=20, n_timesteps=50_000,
+                                   config_path="zoo_configs/ppo.yml", n_jobs=2, output="runs/tune_pendulum"))
+        print(result.study.best_value, result.output / "best.yml")
+
+    :param algo: the algorithm: ``trpo``, ``ppo`` or ``a2c``
+    :param env_ids: gymnasium environment ids; with several, each trial trains on all of them and scores the mean
+        normalized return (see ``reference_returns``)
+    :param n_trials: trials this call runs (shared by its workers); calling again on the same study adds as many
+    :param n_timesteps: environment steps of training per seed (and env) of a trial
+    :param preset: the preset the search starts from (``default``, ``manipulation``, ``locomotion``,
+        ``stochastic``): with ``config_path`` and ``overrides`` on top, the *base*, which is trial 0 of a new study
+        (trained exactly as given, never pruned) and the centre of a ``narrow`` search
+    :param config_path: an RL-Zoo-format YAML file on top of the preset (its entry for the env, or ``default``)
+    :param overrides: ``KEY=VALUE`` items on top of preset and config (fixed values, or the base value of a searched
+        hyperparameter), as ``sb3-trust tune -p``
+    :param n_envs: environments stepped together in every trial (default: the config's, else 1)
+    :param search: ``task`` (every hyperparameter that decides learning, :data:`~sb3_trust.tuning.spaces.TASK_SPACES`),
+        ``spec`` (the specification's ranges) or ``narrow`` (the specification's, half as wide, centred on the base)
+    :param fixed: dimensions of the search not to search (the base's value is kept)
+    :param storage: an Optuna RDB URL (``postgresql://...``, ``sqlite:///...``) or a journal file path; default:
+        ``study.journal`` in the output folder
+    :param study_name: default ``<algo>-<env ids>-<preset>-<search>``, so that the same call resumes the same study
+    :param output: the output folder; default ``runs/tune_<study name>``
+    :param n_jobs: worker processes on this machine (processes, not threads: training holds the GIL)
+    :param n_seeds: seeds each trial trains; the objective averages over them
+    :param n_evaluations: deterministic evaluations during a trial's training, each reported to the pruner; the
+        trial's value is the best of the per-evaluation means over seeds
+    :param n_eval_episodes: episodes per evaluation (per seed)
+    :param pruner: ``median``, ``halving`` (successive halving), ``hyperband`` or ``none``
+    :param sampler: ``tpe`` (independent TPE), ``multivariate-tpe`` (one joint model) or ``random``
+    :param n_startup_trials: random trials before TPE models the results, and trials finished before the median
+        pruner prunes
+    :param timeout: seconds after which no new trial starts (a running trial is finished)
+    :param max_trials: finished (complete or pruned) trials in the whole study at which every worker, on any host,
+        stops
+    :param enqueue: extra first trials of a new study, each ``KEY=VALUE,KEY=VALUE`` changes of searched
+        hyperparameters from the base
+    :param reference_returns: ``ENV_ID=RETURN`` items: the return that scores 1 when several envs are tuned
+        (default: the env's ``reward_threshold``); a random policy scores 0
+    :param seed: base of the trial seeds (trial ``k`` trains seeds ``seed + k * n_seeds + i``) and of the samplers'
+    :param heartbeat_interval: seconds between a running trial's heartbeats; a trial silent for three intervals is
+        failed and retried with the same parameters and seeds
+    :param device: the torch device of the trials (``cpu``, ``cuda``, ``auto``)
+    :param progress_bar: show a progress bar over trials (on stderr)
+    :param command: the command line, recorded in the study and in ``best.yml``
+    """
 
     algo: str
-    """Algorithm: ``trpo``, ``ppo`` or ``a2c``."""
     env_ids: tuple[str, ...]
-    """Environment ids; with several, each trial trains on all of them and scores the mean normalized return."""
     n_trials: int
-    """Trials this command runs (shared by its workers); rerunning the command adds as many again."""
     n_timesteps: int
-    """Environment steps of training per seed (and env) of a trial."""
     preset: str = "default"
-    """The preset the search starts from: trial 0 of a new study, and the centre of a narrow search."""
     config_path: str | None = None
-    """A zoo config file on top of the preset (its entry for the env, or ``default``)."""
     overrides: tuple[str, ...] = ()
-    """``KEY=VALUE`` on top of preset and config: fixed values (or the base value of a searched argument)."""
     n_envs: int | None = None
-    """Environments stepped together in every trial."""
     search: SearchMode = "task"
-    """``task``: every hyperparameter that decides learning (:data:`~sb3_trust.tuning.spaces.TASK_SPACES`);
-    ``spec``: the specification's ranges; ``narrow``: the specification's, half as wide, centred on the base."""
     fixed: tuple[str, ...] = ()
-    """Dimensions of the search not to search: the base's value is kept."""
     storage: str | None = None
-    """Optuna RDB URL, or a journal file path; default: ``study.journal`` in the output folder."""
     study_name: str | None = None
-    """Default: ``<algo>-<env ids>-<preset>-<search>``, so that the same command resumes the same study."""
     output: str | None = None
-    """Output folder; default: ``runs/tune_<study name>``."""
     n_jobs: int = 1
-    """Worker processes on this machine (processes, not threads: training holds the GIL)."""
     n_seeds: int = 1
-    """Seeds every trial is trained with; the objective averages over them."""
     n_evaluations: int = 5
-    """Evaluations during a trial's training, each reported to the pruner."""
     n_eval_episodes: int = 5
-    """Deterministic episodes per evaluation (per seed)."""
     pruner: str = DEFAULT_PRUNER
-    """``median``, ``halving``, ``hyperband`` or ``none``."""
     sampler: str = DEFAULT_SAMPLER
-    """``tpe``, ``multivariate-tpe`` or ``random``."""
     n_startup_trials: int = 5
-    """Random trials before TPE models the results, and trials finished before the median pruner prunes."""
     timeout: float | None = None
-    """Seconds after which no new trial starts (a running trial is finished)."""
     max_trials: int | None = None
-    """Finished (complete or pruned) trials in the whole study at which every worker, on any host, stops."""
     enqueue: tuple[str, ...] = ()
-    """Extra first trials of a new study: ``KEY=VALUE,KEY=VALUE`` changes of searched arguments from the base."""
     reference_returns: tuple[str, ...] = ()
-    """``ENV_ID=RETURN``: the return that scores 1 when several envs are tuned (default: the env's
-    ``reward_threshold``); a random policy scores 0."""
     seed: int = 0
-    """Base of the trial seeds (``seed + number * n_seeds + k``) and of the samplers' seeds."""
     heartbeat_interval: int = 60
-    """Seconds between a running trial's heartbeats; a trial silent for three intervals is retried."""
     device: str = "auto"
     progress_bar: bool = True
     command: str = ""
-    """The command line, recorded in the study and in ``best.yml``."""
 
 
 @dataclass(frozen=True, kw_only=True)
 class TuneResult:
+    """What :func:`tune` did.
+
+    :param study: the Optuna study, read fresh from the storage (every worker's trials)
+    :param output: the output folder
+    :param files: the files written into it (``best.yml`` first, when a trial completed)
+    :param notes: one line each about what a user should know (a worker killed in a trial, a plot left out)
+    :param created: whether this call created the study (else it resumed it)
+    :param worker_crashes: exit codes of worker processes that died outside a trial (a worker killed in a trial is
+        replaced, and its trial retried)
+    """
+
     study: optuna.Study
     output: Path
     files: list[str]
     notes: list[str] = field(default_factory=list)
     created: bool = False
-    """Whether this command created the study (else it resumed it)."""
     worker_crashes: list[int] = field(default_factory=list)
-    """Exit codes of worker processes that died outside a trial (a worker killed in a trial is replaced)."""
 
     @property
     def n_complete(self) -> int:
+        """Complete trials in the study."""
         return len(self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+    @property
+    def best_yml(self) -> Path | None:
+        """``best.yml`` (``sb3-trust train --config`` trains it), or ``None`` if no trial completed."""
+        return self.output / BEST_FILE if BEST_FILE in self.files else None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,10 +175,19 @@ class _Plan:
 
 
 def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResult:
-    """Run ``settings.n_trials`` trials of the study (creating it, or resuming it), then write ``best.yml``,
-    ``trials.csv`` and the plots into the output folder and print a summary table.
+    """Tune hyperparameters: run ``settings.n_trials`` trials of the study (creating it, or resuming it), then
+    write ``best.yml`` (RL Zoo format, constructor argument names), ``trials.csv`` and the plots
+    (``optimization_history.png``, ``param_importances.png``, ``parallel_coordinate.png``) into the output folder
+    and print a summary table. This is ``sb3-trust tune`` in Python.
 
-    :raises BadInput: before anything is written, for bad input
+    Everything a user can get wrong is checked before the output folder is made. With ``settings.n_jobs > 1`` the
+    trials run in spawned worker processes, so call it under ``if __name__ == "__main__":`` in a script.
+
+    :param settings: what to tune and how (:class:`TuneSettings`)
+    :param console: where the summary tables go (default: a ``rich`` console on stdout)
+    :return: the study, the output folder, the files written and notes (:class:`TuneResult`)
+    :raises BadInput: (a ``ValueError``) before anything is written, for bad input, with one line saying what is
+        wrong and what is allowed
     """
     console = console or Console()
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # the progress bar and the table say what INFO would
