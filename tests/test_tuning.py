@@ -483,3 +483,16 @@ def test_a_trial_failed_by_another_worker_meanwhile_is_one_line_not_a_traceback(
     assert "fail_reason" not in trials[1].user_attrs
     assert trials[2].system_attrs["failed_trial"] == 1
     assert trials[2].user_attrs["fail_reason"] == "RuntimeError: probe env blew up"
+
+
+def test_a_study_of_another_search_space_is_refused_in_one_line(tmp_path, capsys):
+    # Optuna would refuse every trial's categorical choices (they changed); the command says so once, up front
+    argv = [*PROBE, "--n-trials", "1", "--study-name", "same", "--output", str(tmp_path)]
+    assert main([*argv, "--search", "spec"]) == 0
+    capsys.readouterr()
+    assert main([*argv, "--search", "task"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "sb3-trust tune: error: study 'same' in this storage searches another space (another --search, --fixed, "
+        "n_envs, action space or base); pass another --study-name or --output"
+    )

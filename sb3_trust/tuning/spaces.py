@@ -582,8 +582,10 @@ def trpo_task_space(context: SpaceContext) -> tuple[Dimension, ...]:
 def a2c_task_space(context: SpaceContext) -> tuple[Dimension, ...]:
     """A2C: rollout, learning rate and schedule, discount, GAE, entropy, value weight, gradient clipping, the
     optimizer (Adam or RMSprop), the shared network, activation, normalization, and for Box actions gSDE."""
+    top = None if context.n_timesteps is None else context.n_timesteps // MIN_UPDATES
+    n_steps = [n for n in A2C_N_STEPS if top is None or n * context.n_envs <= top] or [A2C_N_STEPS[0]]
     return (
-        _choice("n_steps", A2C_N_STEPS),
+        _choice("n_steps", n_steps),
         *_learning_rate(),
         TASK_GAMMA,
         TASK_GAE_LAMBDA,

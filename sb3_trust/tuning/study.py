@@ -350,6 +350,11 @@ def create_or_load(
         raise BadInput(f"study {spec.study_name!r} minimizes; sb3-trust's studies maximize the return")
     recorded = study.user_attrs
     for key, value in check.items():
+        if key in recorded and recorded[key] != value and key == "search_space":
+            raise BadInput(
+                f"study {spec.study_name!r} in this storage searches another space (another --search, --fixed, "
+                "n_envs, action space or base); pass another --study-name or --output"
+            )
         if key in recorded and recorded[key] != value:
             raise BadInput(
                 f"study {spec.study_name!r} in this storage was made with {key}={recorded[key]!r}, not {value!r}; "

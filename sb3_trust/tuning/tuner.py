@@ -235,7 +235,9 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
                 "search_space": plan.space.describe(),
                 "base": {run.env_id: to_zoo_entry(run) for run in plan.base_runs},
             },
-            check=objective_attrs,
+            # a study searched over other ranges or choices (another mode, n_envs or action space) cannot go on:
+            # Optuna refuses a categorical dimension whose choices changed, in every trial
+            check={**objective_attrs, "search_space": plan.space.describe()},
         )
     except BadInput:
         if not output_existed:  # a study of another objective: leave no folder behind (rmdir: only if empty)
