@@ -27,6 +27,7 @@ LunarLanderContinuous-v3 (``pip install "gymnasium[box2d]"``); nothing in sb3-tr
     python scripts/bench_tuner.py compare --append                       # the README's table (hours)
     python scripts/bench_tuner.py compare --tiny --output /tmp/bench     # end to end in minutes
     python scripts/bench_tuner.py search --append                        # sampler and pruner
+    python scripts/bench_tuner.py table --output docs/tuner              # the tables of the rows so far
 """
 
 from __future__ import annotations
@@ -359,12 +360,12 @@ def compare(args: argparse.Namespace) -> None:
                      "reevaluated_return": mean, "success_rate": success, "train_seconds": seconds, "commit": commit}
                 )  # fmt: skip
                 print(f"{task.name} {tuner} seed {seed}: {mean:.1f}", flush=True)
-    table = compare_table(rows.rows, [task.name for task in tasks])
+    table = compare_table(rows.rows, tasks)
     print(table)
     (args.output / "tuner.md").write_text(table + "\n")
 
 
-def compare_table(rows: list[dict[str, str]], order: Iterable[str]) -> str:
+def compare_table(rows: list[dict[str, str]], order: Iterable[Task]) -> str:
     lines = [
         f"commit {rows[0]['commit'] if rows else '?'}, {cpu_model()}",
         "",
@@ -373,7 +374,8 @@ def compare_table(rows: list[dict[str, str]], order: Iterable[str]) -> str:
         "best objective while tuning (sb3-trust / RL Zoo) |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for name in order:
+    for task in order:
+        name = task.name
         tunes = {row["tuner"]: row for row in rows if row["kind"] == "tune" and row["task"] == name}
         returns = {
             tuner: [float(row["reevaluated_return"]) for row in rows
@@ -387,6 +389,9 @@ def compare_table(rows: list[dict[str, str]], order: Iterable[str]) -> str:
             for tuner in TUNERS
         }  # fmt: skip
         if not tunes:
+            start = "shipped entries" if both_ship_an_entry(task) else "library defaults"
+            budget = f"{task.n_trials} x {task.n_timesteps:,}"
+            lines.append(f"| {name} | {start} | {budget} | pending | pending | pending | | pending | pending |")
             continue
         any_tune = next(iter(tunes.values()))
         budget = f"{any_tune['n_trials']} x {int(any_tune['n_timesteps']):,}"
@@ -483,7 +488,9 @@ def search_table(rows: list[dict[str, str]]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mode", nargs="?", default="compare", choices=["compare", "search"])
+    parser.add_argument(
+        "mode", nargs="?", default="compare", choices=["compare", "search", "table"], help="table: print from the CSVs"
+    )
     parser.add_argument("--tasks", nargs="+", metavar="ALGO:ENV", help="compare only these tasks")
     parser.add_argument(
         "--tiny", action="store_true", help="compare: 2 trials of 2048 steps, 2 seeds (of --tasks, or of 2 tasks)"
@@ -505,7 +512,23 @@ def main() -> None:
         args.episodes = 2
     th.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    compare(args) if args.mode == "compare" else search(args)
+    if args.mode == "table":
+        tables(args)
+    elif args.mode == "compare":
+        compare(args)
+    else:
+        search(args)
+
+
+def tables(args: argparse.Namespace) -> None:
+    """The markdown tables of the rows finished so far (a run still going, or interrupted)."""
+    for name, columns, make in (
+        ("tuner.csv", COMPARE_COLUMNS, lambda rows: compare_table(rows, TASKS)),
+        ("tuner_search.csv", SEARCH_COLUMNS, search_table),
+    ):
+        path = args.output / name
+        if path.exists():
+            print(make(Rows(path, columns, append=True).rows), end="\n\n")
 
 
 if __name__ == "__main__":
