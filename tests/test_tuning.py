@@ -496,3 +496,12 @@ def test_a_study_of_another_search_space_is_refused_in_one_line(tmp_path, capsys
         "sb3-trust tune: error: study 'same' in this storage searches another space (another --search, --fixed, "
         "n_envs, action space or base); pass another --study-name or --output"
     )
+
+
+def test_timeout_bounds_the_whole_study(tmp_path, capsys):
+    # a deadline that passes before the first trial can start: no trial runs (the preset stays queued for the
+    # next command), and with nothing complete the command exits 1 with one line
+    assert main([*PROBE, "--n-trials", "3", "--timeout", "1e-9", "--output", str(tmp_path)]) == 1
+    assert "no trial completed" in capsys.readouterr().err
+    trials = load(tmp_path, "ppo-TuneProbe-v0-default-task").get_trials()
+    assert [trial.state for trial in trials] == [TrialState.WAITING]
