@@ -687,7 +687,8 @@ def search_space(
         if dimension.name == "batch_size" and mode != "task":
             rollout = int(base["n_steps"]) * n_envs
             dimension = replace(dimension, choices=tuple(c for c in dimension.choices if c <= rollout))
-        if dimension.when is not None and not _same(_base_value(base, policy_kwargs, dimension.when[0]), True):
+        condition = dimension.when
+        if condition is not None and not _same(_base_value(base, policy_kwargs, condition[0]), condition[1]):
             dimensions.append(dimension)  # conditional on a choice the base does not make: nothing to widen
             continue
         dimensions.append(dimension.around(value, mode=mode))
