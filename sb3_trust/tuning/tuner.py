@@ -23,11 +23,13 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from sb3_trust.config import BadInput, RunConfig, to_zoo_entry
 from sb3_trust.presets import PRESETS
-from sb3_trust.training import build_model, resolve_run_config
-from sb3_trust.tuning.objective import Objective, random_return
+from sb3_trust.training import build_model, open_env, resolve_run_config
+from sb3_trust.tuning.objective import BASE_KEY, Objective, random_return
 from sb3_trust.tuning.report import BEST_FILE, TRIALS_FILE, best_config, print_summary, write_plots, write_trials_csv
 from sb3_trust.tuning.spaces import SEARCH_MODES, SearchMode, SearchSpace, search_space
 from sb3_trust.tuning.study import (
+    DEFAULT_PRUNER,
+    DEFAULT_SAMPLER,
     FINISHED,
     JOURNAL_FILE,
     PRUNERS,
@@ -44,77 +46,119 @@ from sb3_trust.tuning.study import (
 
 @dataclass(frozen=True, kw_only=True)
 class TuneSettings:
-    """Everything ``sb3-trust tune`` takes (the command line's options, by the same names)."""
+    """Everything ``sb3-trust tune`` takes, by the command line's option names (``--n-trials`` is ``n_trials``).
+
+    Example (in a script; the worker processes are spawned, so keep the call under ``if __name__ == "__main__":``)::
+
+        from sb3_trust.tuning import TuneSettings, tune
+
+        result = tune(TuneSettings(algo="ppo", env_ids=("Pendulum-v1",), n_trials=20, n_timesteps=50_000,
+                                   config_path="zoo_configs/ppo.yml", n_jobs=2, output="runs/tune_pendulum"))
+        print(result.study.best_value, result.output / "best.yml")
+
+    :param algo: the algorithm: ``trpo``, ``ppo`` or ``a2c``
+    :param env_ids: gymnasium environment ids; with several, each trial trains on all of them and scores the mean
+        normalized return (see ``reference_returns``)
+    :param n_trials: trials this call runs (shared by its workers); calling again on the same study adds as many
+    :param n_timesteps: environment steps of training per seed (and env) of a trial
+    :param preset: the preset the search starts from (``default``, ``manipulation``, ``locomotion``,
+        ``stochastic``): with ``config_path`` and ``overrides`` on top, the *base*, which is trial 0 of a new study
+        (trained exactly as given, never pruned) and the centre of a ``narrow`` search
+    :param config_path: an RL-Zoo-format YAML file on top of the preset (its entry for the env, or ``default``)
+    :param overrides: ``KEY=VALUE`` items on top of preset and config (fixed values, or the base value of a searched
+        hyperparameter), as ``sb3-trust tune -p``
+    :param n_envs: environments stepped together in every trial (default: the config's, else 1)
+    :param search: ``task`` (every hyperparameter that decides learning, :data:`~sb3_trust.tuning.spaces.TASK_SPACES`),
+        ``spec`` (the specification's ranges) or ``narrow`` (the specification's, half as wide, centred on the base)
+    :param fixed: dimensions of the search not to search (the base's value is kept)
+    :param storage: an Optuna RDB URL (``postgresql://...``, ``sqlite:///...``) or a journal file path; default:
+        ``study.journal`` in the output folder
+    :param study_name: default ``<algo>-<env ids>-<preset>-<search>``, so that the same call resumes the same study
+    :param output: the output folder; default ``runs/tune_<study name>``
+    :param n_jobs: worker processes on this machine (processes, not threads: training holds the GIL)
+    :param n_seeds: seeds each trial trains; the objective averages over them
+    :param n_evaluations: deterministic evaluations during a trial's training, each reported to the pruner; the
+        trial's value is the best of the per-evaluation means over seeds
+    :param n_eval_episodes: episodes per evaluation (per seed)
+    :param pruner: ``median``, ``halving`` (successive halving), ``hyperband`` or ``none``
+    :param sampler: ``tpe`` (independent TPE), ``multivariate-tpe`` (one joint model) or ``random``
+    :param n_startup_trials: random trials before TPE models the results, and trials finished before the median
+        pruner prunes
+    :param timeout: seconds after which no new trial starts (a running trial is finished)
+    :param max_trials: finished (complete or pruned) trials in the whole study at which every worker, on any host,
+        stops
+    :param enqueue: extra first trials of a new study, each ``KEY=VALUE,KEY=VALUE`` changes of searched
+        hyperparameters from the base
+    :param reference_returns: ``ENV_ID=RETURN`` items: the return that scores 1 when several envs are tuned
+        (default: the env's ``reward_threshold``); a random policy scores 0
+    :param seed: base of the trial seeds (trial ``k`` trains seeds ``seed + k * n_seeds + i``) and of the samplers'
+    :param heartbeat_interval: seconds between a running trial's heartbeats; a trial silent for three intervals is
+        failed and retried with the same parameters and seeds
+    :param device: the torch device of the trials (``cpu``, ``cuda``, ``auto``)
+    :param progress_bar: show a progress bar over trials (on stderr)
+    :param command: the command line, recorded in the study and in ``best.yml``
+    """
 
     algo: str
-    """Algorithm: ``trpo``, ``ppo`` or ``a2c``."""
     env_ids: tuple[str, ...]
-    """Environment ids; with several, each trial trains on all of them and scores the mean normalized return."""
     n_trials: int
-    """Trials this command runs (shared by its workers); rerunning the command adds as many again."""
     n_timesteps: int
-    """Environment steps of training per seed (and env) of a trial."""
     preset: str = "default"
-    """The preset the search starts from: trial 0 of a new study, and the centre of a narrow search."""
     config_path: str | None = None
-    """A zoo config file on top of the preset (its entry for the env, or ``default``)."""
     overrides: tuple[str, ...] = ()
-    """``KEY=VALUE`` on top of preset and config: fixed values (or the base value of a searched argument)."""
     n_envs: int | None = None
-    """Environments stepped together in every trial."""
-    search: SearchMode = "full"
-    """``full``: the specification's ranges; ``narrow``: half as wide, centred on the base."""
+    search: SearchMode = "task"
+    fixed: tuple[str, ...] = ()
     storage: str | None = None
-    """Optuna RDB URL, or a journal file path; default: ``study.journal`` in the output folder."""
     study_name: str | None = None
-    """Default: ``<algo>-<env ids>-<preset>-<search>``, so that the same command resumes the same study."""
     output: str | None = None
-    """Output folder; default: ``runs/tune_<study name>``."""
     n_jobs: int = 1
-    """Worker processes on this machine (processes, not threads: training holds the GIL)."""
     n_seeds: int = 1
-    """Seeds every trial is trained with; the objective averages over them."""
     n_evaluations: int = 5
-    """Evaluations during a trial's training, each reported to the pruner."""
     n_eval_episodes: int = 5
-    """Deterministic episodes per evaluation (per seed)."""
-    pruner: str = "median"
-    sampler: str = "tpe"
+    pruner: str = DEFAULT_PRUNER
+    sampler: str = DEFAULT_SAMPLER
     n_startup_trials: int = 5
-    """Random trials before TPE models the results, and trials finished before the median pruner prunes."""
     timeout: float | None = None
-    """Seconds after which no new trial starts (a running trial is finished)."""
     max_trials: int | None = None
-    """Finished (complete or pruned) trials in the whole study at which every worker, on any host, stops."""
     enqueue: tuple[str, ...] = ()
-    """Extra first trials of a new study: ``KEY=VALUE,KEY=VALUE`` changes of searched arguments from the base."""
     reference_returns: tuple[str, ...] = ()
-    """``ENV_ID=RETURN``: the return that scores 1 when several envs are tuned (default: the env's
-    ``reward_threshold``); a random policy scores 0."""
     seed: int = 0
-    """Base of the trial seeds (``seed + number * n_seeds + k``) and of the samplers' seeds."""
     heartbeat_interval: int = 60
-    """Seconds between a running trial's heartbeats; a trial silent for three intervals is retried."""
     device: str = "auto"
     progress_bar: bool = True
     command: str = ""
-    """The command line, recorded in the study and in ``best.yml``."""
 
 
 @dataclass(frozen=True, kw_only=True)
 class TuneResult:
+    """What :func:`tune` did.
+
+    :param study: the Optuna study, read fresh from the storage (every worker's trials)
+    :param output: the output folder
+    :param files: the files written into it (``best.yml`` first, when a trial completed)
+    :param notes: one line each about what a user should know (a worker killed in a trial, a plot left out)
+    :param created: whether this call created the study (else it resumed it)
+    :param worker_crashes: exit codes of worker processes that died outside a trial (a worker killed in a trial is
+        replaced, and its trial retried)
+    """
+
     study: optuna.Study
     output: Path
     files: list[str]
     notes: list[str] = field(default_factory=list)
     created: bool = False
-    """Whether this command created the study (else it resumed it)."""
     worker_crashes: list[int] = field(default_factory=list)
-    """Exit codes of worker processes that died outside a trial (a worker killed in a trial is replaced)."""
 
     @property
     def n_complete(self) -> int:
+        """Complete trials in the study."""
         return len(self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+    @property
+    def best_yml(self) -> Path | None:
+        """``best.yml`` (``sb3-trust train --config`` trains it), or ``None`` if no trial completed."""
+        return self.output / BEST_FILE if BEST_FILE in self.files else None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -131,10 +175,19 @@ class _Plan:
 
 
 def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResult:
-    """Run ``settings.n_trials`` trials of the study (creating it, or resuming it), then write ``best.yml``,
-    ``trials.csv`` and the plots into the output folder and print a summary table.
+    """Tune hyperparameters: run ``settings.n_trials`` trials of the study (creating it, or resuming it), then
+    write ``best.yml`` (RL Zoo format, constructor argument names), ``trials.csv`` and the plots
+    (``optimization_history.png``, ``param_importances.png``, ``parallel_coordinate.png``) into the output folder
+    and print a summary table. This is ``sb3-trust tune`` in Python.
 
-    :raises BadInput: before anything is written, for bad input
+    Everything a user can get wrong is checked before the output folder is made. With ``settings.n_jobs > 1`` the
+    trials run in spawned worker processes, so call it under ``if __name__ == "__main__":`` in a script.
+
+    :param settings: what to tune and how (:class:`TuneSettings`)
+    :param console: where the summary tables go (default: a ``rich`` console on stdout)
+    :return: the study, the output folder, the files written and notes (:class:`TuneResult`)
+    :raises BadInput: (a ``ValueError``) before anything is written, for bad input, with one line saying what is
+        wrong and what is allowed
     """
     console = console or Console()
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # the progress bar and the table say what INFO would
@@ -182,7 +235,9 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
                 "search_space": plan.space.describe(),
                 "base": {run.env_id: to_zoo_entry(run) for run in plan.base_runs},
             },
-            check=objective_attrs,
+            # a study searched over other ranges or choices (another mode, n_envs or action space) cannot go on:
+            # Optuna refuses a categorical dimension whose choices changed, in every trial
+            check={**objective_attrs, "search_space": plan.space.describe()},
         )
     except BadInput:
         if not output_existed:  # a study of another objective: leave no folder behind (rmdir: only if empty)
@@ -193,10 +248,11 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
     if len(settings.env_ids) > 1:
         spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
     if created:
-        base = plan.base_runs[0].hyperparameters
-        study.enqueue_trial(plan.space.parameters(base), user_attrs={"source": f"preset {settings.preset}"})
+        base_values = plan.space.base_values()
+        source = f"config {settings.config_path}" if settings.config_path else f"preset {settings.preset}"
+        study.enqueue_trial(plan.space.parameters(base_values), user_attrs={"source": source, BASE_KEY: True})
         for changes in plan.enqueued:
-            study.enqueue_trial(plan.space.parameters({**base, **changes}), user_attrs={"source": "--enqueue"})
+            study.enqueue_trial(plan.space.parameters({**base_values, **changes}), user_attrs={"source": "--enqueue"})
 
     outcome = WorkersOutcome(exit_codes=[], crashes=[], notes=[])
     with _progress(console, settings) as progress:
@@ -223,7 +279,7 @@ def _report(
     output = plan.output
     write_trials_csv(study, output / TRIALS_FILE)
     files = [TRIALS_FILE]
-    plots, notes = write_plots(study, output)
+    plots, notes = write_plots(study, output, plan.space)
     notes = [*workers.notes, *notes]
     files += plots
     if study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
@@ -305,7 +361,16 @@ def _plan(settings: TuneSettings) -> _Plan:
     )
     first = base_runs[0]
     try:
-        space = search_space(settings.algo, first.hyperparameters, mode=settings.search, n_envs=first.n_envs)
+        space = search_space(
+            settings.algo,
+            first.hyperparameters,
+            mode=settings.search,
+            n_envs=first.n_envs,
+            box_actions=all(_box_actions(run) for run in base_runs),
+            n_timesteps=settings.n_timesteps,
+            policy=first.policy,
+            fixed=settings.fixed,
+        )
     except ValueError as error:
         raise BadInput(str(error)) from error
     for run in base_runs:  # the base must build (bad hyperparameters are caught before any trial)
@@ -336,6 +401,14 @@ def _plan(settings: TuneSettings) -> _Plan:
         output=output,
         storage_url=storage_url,
     )
+
+
+def _box_actions(run: RunConfig) -> bool:
+    env = open_env(run.env_id, run.env_wrappers)
+    try:
+        return isinstance(env.action_space, gym.spaces.Box)
+    finally:
+        env.close()
 
 
 def _check_positive(name: str, value: Any) -> None:
