@@ -1,4 +1,4 @@
-"""sb3-trust: trust-region and proximal on-policy RL (TRPO, PPO, A2C) for Stable-Baselines3."""
+"""sb3-trust: trust-region and proximal on-policy RL (TRPO, PPO, A2C, A3C) for Stable-Baselines3."""
 
 import contextlib
 import io
@@ -13,6 +13,7 @@ with contextlib.redirect_stderr(io.StringIO()):
     import gymnasium_robotics
 
 from sb3_trust.a2c import A2C
+from sb3_trust.a3c import A3C
 from sb3_trust.common.checkpoints import ResumableCheckpointCallback, TrainingInterrupted, load_checkpoint
 from sb3_trust.common.non_finite import NonFiniteError
 from sb3_trust.common.vec_env import LeanDummyVecEnv
@@ -25,6 +26,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "A2C",
+    "A3C",
     "PPO",
     "TRPO",
     "LeanDummyVecEnv",

@@ -51,7 +51,7 @@ PROG = "sb3-trust"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog=PROG, description="Train and evaluate sb3-trust's TRPO, PPO and A2C.")
+    parser = Parser(prog=PROG, description="Train and evaluate sb3-trust's TRPO, PPO, A2C and A3C.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser, metavar="COMMAND")
 
     train_parser = commands.add_parser(
@@ -84,6 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=positive_int,
         metavar="K",
         help="environments stepped together (default: the config's, else 1)",
+    )
+    train_parser.add_argument(
+        "--n-workers",
+        type=positive_int,
+        metavar="K",
+        help="a3c: worker processes, each with its environment (the hyperparameter n_workers; default 2)",
     )
     train_parser.add_argument(
         "--vec-env", choices=list(VEC_ENVS), help="step the environments in one process or many (default: dummy)"
@@ -179,6 +185,7 @@ _RUN_OPTIONS = {
     "n_timesteps": "--n-timesteps",
     "seed": "--seed",
     "n_envs": "--n-envs",
+    "n_workers": "--n-workers",
     "vec_env": "--vec-env",
     "output": "--output",
     "overrides": "-p",
@@ -209,12 +216,17 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
             missing = [option for option in ("--algo", "--env") if getattr(args, option[2:]) is None]
             if missing:
                 raise BadInput(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
+            overrides = list(args.overrides or [])
+            if args.n_workers is not None:
+                if args.algo != "a3c":
+                    raise BadInput(f"--n-workers is for --algo a3c (--algo {args.algo} steps --n-envs environments)")
+                overrides.append(f"n_workers={args.n_workers}")
             run = resolve_run_config(
                 algo=args.algo,
                 env_id=args.env,
                 preset=args.preset,
                 config_path=args.config,
-                overrides=args.overrides,
+                overrides=overrides,
                 n_timesteps=args.n_timesteps,
                 n_envs=args.n_envs,
                 seed=args.seed,

@@ -82,7 +82,7 @@ class RunConfig:
     """Everything that decides a training run; ``config.yml`` is this, written in the zoo format."""
 
     algo: str
-    """Algorithm name: ``trpo``, ``ppo`` or ``a2c``."""
+    """Algorithm name: ``trpo``, ``ppo``, ``a2c`` or ``a3c``."""
     env_id: str
     """Gymnasium environment id (gymnasium, its MuJoCo environments and gymnasium-robotics)."""
     policy: str

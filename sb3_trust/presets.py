@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-ALGORITHMS = ("trpo", "ppo", "a2c")
+ALGORITHMS = ("trpo", "ppo", "a2c", "a3c")
 
 
 @dataclass(frozen=True)
@@ -86,6 +86,10 @@ _RENAMES: dict[str, dict[str, str]] = {
         # n_steps, batch_size, n_epochs, clip_range: dropped, A2C takes one step per short rollout
     },
 }
+
+
+# A3C's workers compute A2C's update: the same mapping
+_RENAMES["a3c"] = _RENAMES["a2c"]
 
 
 def preset_kwargs(algo: str, name: str) -> dict[str, Any]:

@@ -46,6 +46,7 @@ from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from sb3_trust.a2c import A2C
+from sb3_trust.a3c import A3C
 from sb3_trust.common.checkpoints import (
     ResumableCheckpointCallback,
     TrainingInterrupted,
@@ -81,7 +82,7 @@ from sb3_trust.ppo import PPO
 from sb3_trust.presets import preset_kwargs
 from sb3_trust.trpo import TRPO
 
-ALGORITHMS: Mapping[str, type[BaseAlgorithm]] = {"trpo": TRPO, "ppo": PPO, "a2c": A2C}
+ALGORITHMS: Mapping[str, type[BaseAlgorithm]] = {"trpo": TRPO, "ppo": PPO, "a2c": A2C, "a3c": A3C}
 # "dummy": SB3's DummyVecEnv without its per-step deep copies (same results; see sb3_trust.common.vec_env)
 VEC_ENVS: Mapping[str, type[DummyVecEnv] | type[SubprocVecEnv]] = {"dummy": LeanDummyVecEnv, "subproc": SubprocVecEnv}
 DEFAULT_N_TIMESTEPS = 1_000_000
@@ -246,12 +247,26 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
             check_rollout_size(n_steps, run.n_envs)
         except ValueError as error:
             raise BadInput(f"invalid hyperparameters for {run.algo}: {error}") from error
-    env = make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
+    env = training_env(run)
     try:
         return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **run.hyperparameters)
     except (ValueError, TypeError) as error:
-        env.close()
+        if isinstance(env, VecEnv):
+            env.close()
         raise BadInput(f"invalid hyperparameters for {run.algo}: {error}") from error
+
+
+def training_env(run: RunConfig) -> Any:
+    """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes one environment in each
+    worker process, the callable that makes it.
+
+    :raises BadInput: for A3C with ``n_envs`` other than 1 (its workers are ``n_workers``)
+    """
+    if run.algo == "a3c":
+        if run.n_envs != 1:
+            raise BadInput(f"a3c steps one environment per worker: set --n-workers instead of n_envs={run.n_envs}")
+        return partial(open_env, run.env_id, run.env_wrappers)
+    return make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
 
 
 def default_output(run: RunConfig) -> Path:
@@ -513,13 +528,14 @@ def resume(
         checkpoint_every=checkpoint_every, keep_checkpoints=keep_checkpoints, n_eval_episodes=n_eval_episodes
     )
 
-    env = make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
+    env = training_env(run)
     try:
         checkpoint = load_checkpoint(
             path, env=env, device=device, algo_class=ALGORITHMS[run.algo], trust_pickles=trust_pickles
         )
     except ValueError as error:
-        env.close()
+        if isinstance(env, VecEnv):
+            env.close()
         raise BadInput(f"--resume {folder}: {error}") from error
     model = checkpoint.model
     steps = checkpoint.num_timesteps
@@ -916,8 +932,8 @@ def zip_data(path: Path) -> dict[str, Any]:
 
 
 def detect_algorithm(data: Mapping[str, Any]) -> str | None:
-    """The algorithm of a zip's ``data``, from the arguments only it stores: TRPO has ``cg_max_steps``, PPO
-    ``n_epochs``, A2C ``n_steps`` without ``batch_size`` (true of sb3-trust's, SB3's and sb3-contrib's zips)."""
+    """The algorithm of a zip's ``data``, from the arguments only it stores
+    (:func:`sb3_trust.common.model_zip.detect_algorithm`)."""
     return _detect_algorithm(data)
 
 

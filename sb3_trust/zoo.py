@@ -49,7 +49,7 @@ from sb3_trust.tuning.spaces import FULL_SPACES, SearchSpace
 
 PROG = "python -m sb3_trust.zoo"
 # rl_zoo3's names of sb3-trust's algorithms -> sb3-trust's own
-ZOO_ALGOS: Mapping[str, str] = {"trust_trpo": "trpo", "trust_ppo": "ppo", "trust_a2c": "a2c"}
+ZOO_ALGOS: Mapping[str, str] = {"trust_trpo": "trpo", "trust_ppo": "ppo", "trust_a2c": "a2c", "trust_a3c": "a3c"}
 # the only arguments rl_zoo3 turns ``lin_<value>`` strings into schedules for (ExperimentManager._preprocess_schedules)
 ZOO_SCHEDULE_KEYS = frozenset({"learning_rate", "clip_range", "clip_range_vf"})
 REPO_ZOO_CONFIGS = Path(__file__).resolve().parent.parent / "zoo_configs"

@@ -3,7 +3,8 @@
 Every comparison runs in this one process, interleaved (for each repeat, for each case and environment, the
 reference and sb3-trust one after the other, the order alternating between repeats), with
 ``torch.set_num_threads(1)``, a fresh model per run and a fixed seed. Only ``learn()`` (or ``collect_rollouts``)
-is timed, with ``time.perf_counter``; model and environment construction and an optional warm-up are not.
+is timed, with ``time.perf_counter`` (``--clock cpu``: ``time.process_time``, the process's own CPU seconds, for a
+machine that other jobs share); model and environment construction and an optional warm-up are not.
 Each row reports the median steps/s over the repeats and the median of the per-repeat ratios (each ratio
 comes from two runs adjacent in time, which cancels most of the drift of a shared machine).
 
@@ -141,9 +142,9 @@ def measure_learn(factory: ModelFactory, timesteps: int | None, rollouts: int, w
             if warmup > 0:
                 model.learn(warmup * per_rollout)
             start_steps = model.num_timesteps
-            start = time.perf_counter()
+            start = CLOCK()
             model.learn(budget, reset_num_timesteps=warmup == 0)
-            seconds = time.perf_counter() - start
+            seconds = CLOCK() - start
             return model.num_timesteps - start_steps, seconds
         finally:
             close(model)
@@ -168,10 +169,10 @@ def measure_collection(factory: ModelFactory, timesteps: int | None, rollouts: i
             buffer = model.rollout_buffer  # type: ignore[attr-defined]
             for _ in range(warmup):
                 model.collect_rollouts(model.env, callback, buffer, n_steps)  # type: ignore[attr-defined]
-            start = time.perf_counter()
+            start = CLOCK()
             for _ in range(n_rollouts):
                 model.collect_rollouts(model.env, callback, buffer, n_steps)  # type: ignore[attr-defined]
-            seconds = time.perf_counter() - start
+            seconds = CLOCK() - start
             return n_rollouts * per_rollout, seconds
         finally:
             close(model)
@@ -191,13 +192,13 @@ def measure_raw_env(env_id: str, steps: int, seed: int, *, sample_each_step: boo
             env.reset(seed=seed)
             env.action_space.seed(seed)
             actions = None if sample_each_step else [env.action_space.sample() for _ in range(steps)]
-            start = time.perf_counter()
+            start = CLOCK()
             for i in range(steps):
                 action = env.action_space.sample() if actions is None else actions[i]
                 _, _, terminated, truncated, _ = env.step(action)
                 if terminated or truncated:
                     env.reset()
-            return steps, time.perf_counter() - start
+            return steps, CLOCK() - start
         finally:
             env.close()
 
@@ -401,6 +402,11 @@ def build_groups(args: argparse.Namespace) -> list[Group]:
 # --- report -----------------------------------------------------------------------------------------------
 
 
+# the clock of the timed runs: wall time, or with --clock cpu this process's CPU time (time.process_time: what a
+# run costs when other processes share the cores; SubprocVecEnv workers' own time is then not counted)
+CLOCK: Callable[[], float] = time.perf_counter
+
+
 def machine_lines() -> list[str]:
     import mujoco
 
@@ -577,6 +583,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="seed of every model and environment")
     parser.add_argument("--torch-threads", type=int, default=1, help="torch.set_num_threads")
     parser.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="time the runs by the wall clock, or by this process's CPU time (a machine shared with other jobs; "
+        "SubprocVecEnv workers' time is then left out)",
+    )
+    parser.add_argument(
         "--csv", type=Path, default=RESULTS_DIR / "throughput.csv", help="CSV output (the report goes next to it, .md)"
     )
     args = parser.parse_args(argv)
@@ -595,12 +608,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     th.set_num_threads(args.torch_threads)
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     command = "python " + shlex.join(sys.argv if argv is None else [sys.argv[0], *argv])
     header = [
         f"$ {command}",
         "",
         f"Throughput, {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC",
         *machine_lines(),
+        f"- clock: {'CPU time of this process (time.process_time)' if args.clock == 'cpu' else 'wall'}",
         f"- repeats {args.repeats}, warm-up {args.warmup} rollout(s) per model (untimed), seed {args.seed}, "
         f"budget per timed run: {'per case (see --help)' if args.timesteps is None else args.timesteps}",
         "",

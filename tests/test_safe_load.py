@@ -37,7 +37,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
-from sb3_trust import A2C, PPO, TRPO
+from sb3_trust import A2C, A3C, PPO, TRPO
 from sb3_trust.cli import main
 from sb3_trust.common import serialization
 from sb3_trust.common.checkpoints import STATE_ENTRY, load_checkpoint
@@ -437,6 +437,9 @@ OWN_MODELS: dict[str, Callable[[], Any]] = {
         "MlpPolicy", ToyEnv(spaces.MultiBinary(3)), n_steps=16, batch_size=16, policy_kwargs={"net_arch": [8]}
     ),
     "PPO, Discrete actions": lambda: PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16),
+    # images: SB3 writes their bounds only in part; sb3-trust's JSON form has them exactly
+    "PPO, CnnPolicy on channel-last images": lambda: PPO("CnnPolicy", ImageEnv(), n_steps=16, batch_size=16),
+    "A3C, one worker": lambda: A3C("MlpPolicy", "CartPole-v1", n_workers=1, n_steps=8, policy_kwargs={"net_arch": [8]}),
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import torch as th
@@ -10,6 +11,7 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import explained_variance
+from torch import nn
 from torch.nn import functional as F
 
 from sb3_trust.a2c.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
@@ -18,6 +20,19 @@ from sb3_trust.common.on_policy import RolloutTensors, TrustOnPolicyAlgorithm
 from sb3_trust.common.validation import check_number
 
 SelfA2C = TypeVar("SelfA2C", bound="A2C")
+
+
+@dataclass
+class A2CGradients:
+    """The losses of one A2C update, and where their gradient is (see :meth:`A2C.loss_gradients`)."""
+
+    policy_loss: th.Tensor
+    value_loss: th.Tensor
+    entropy_loss: th.Tensor
+    parameters: list[nn.Parameter]
+    """every trainable parameter; their ``.grad`` holds the gradient of the loss"""
+    fast: PlainActorCritic | None
+    """the closed-form passes that wrote it (their ``flat_grad`` holds it flat), or None (autograd)"""
 
 
 class A2C(TrustOnPolicyAlgorithm):
@@ -132,7 +147,27 @@ class A2C(TrustOnPolicyAlgorithm):
         """One gradient step on the whole rollout."""
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
-        data = self.rollout_tensors()
+        gradients = self.loss_gradients(self.rollout_tensors())
+        self._non_finite_steps.start_update()
+        if self._gradient_step(self.policy.optimizer, gradients.parameters, self.max_grad_norm, gradients.fast):
+            self._n_updates += 1
+        self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
+
+        buffer = self.rollout_buffer
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record(
+            "train/explained_variance", explained_variance(buffer.values.flatten(), buffer.returns.flatten())
+        )
+        self.logger.record("train/entropy_loss", gradients.entropy_loss.item())
+        self.logger.record("train/policy_loss", gradients.policy_loss.item())
+        self.logger.record("train/value_loss", gradients.value_loss.item())
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
+    def loss_gradients(self, data: RolloutTensors) -> A2CGradients:
+        """The A2C loss of the rollout ``data`` and its gradient, written to the policy's ``.grad`` tensors
+        (not clipped, no optimizer step): what :meth:`train` steps on, and what each A3C worker applies to the
+        shared parameters."""
         advantages = data.advantages
         if self.normalize_advantage:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
@@ -152,21 +187,7 @@ class A2C(TrustOnPolicyAlgorithm):
             policy_loss, value_loss, entropy_loss = self._plain_gradients(fast, data, advantages)
         # (walking the modules for their parameters costs ~20 us; the closed form keeps the list)
         parameters = list(self.policy.parameters()) if fast is None else fast.parameters
-        self._non_finite_steps.start_update()
-        if self._gradient_step(self.policy.optimizer, parameters, self.max_grad_norm, fast):
-            self._n_updates += 1
-        self.logger.record("train/non_finite_steps", self._non_finite_steps.in_update)
-
-        buffer = self.rollout_buffer
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record(
-            "train/explained_variance", explained_variance(buffer.values.flatten(), buffer.returns.flatten())
-        )
-        self.logger.record("train/entropy_loss", entropy_loss.item())
-        self.logger.record("train/policy_loss", policy_loss.item())
-        self.logger.record("train/value_loss", value_loss.item())
-        if hasattr(self.policy, "log_std"):
-            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+        return A2CGradients(policy_loss, value_loss, entropy_loss, parameters, fast)
 
     def _plain_gradients(
         self, net: PlainActorCritic, data: RolloutTensors, advantages: th.Tensor

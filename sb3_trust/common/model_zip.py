@@ -127,8 +127,10 @@ def _check_version(version: bytes | None, label: str) -> None:
 
 def detect_algorithm(arguments: Collection[str]) -> str | None:
     """The on-policy algorithm of a zip's ``data`` keys, or of a constructor's argument names: TRPO has
-    ``cg_max_steps``, PPO ``n_epochs``, A2C ``n_steps`` without ``batch_size`` (true of sb3-trust's, SB3's and
-    sb3-contrib's classes and zips); ``None`` for anything else."""
+    ``cg_max_steps``, PPO ``n_epochs``, A3C ``n_workers`` (sb3-trust's alone), A2C ``n_steps`` without
+    ``batch_size`` (true of sb3-trust's, SB3's and sb3-contrib's classes and zips); ``None`` for anything else."""
+    if "n_workers" in arguments and "n_steps" in arguments:
+        return "a3c"
     if "cg_max_steps" in arguments:
         return "trpo"
     if "n_epochs" in arguments:

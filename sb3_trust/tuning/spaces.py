@@ -436,6 +436,19 @@ GAE_LAMBDA = _float("gae_lambda", 0.9, 0.98)
 # powers of two, so that a minibatch divides the (usually power-of-two) rollout
 BATCH_SIZE = _choice("batch_size", (32, 64, 128))
 
+
+def a3c_dimensions() -> tuple[Dimension, ...]:
+    """A3C's search: A2C's dimensions (its workers compute A2C's update), with rollouts of at most 32 steps (a
+    worker's update waits for its whole rollout)."""
+    return (
+        LEARNING_RATE,
+        GAMMA,
+        GAE_LAMBDA,
+        _choice("n_steps", (5, 8, 16, 32)),
+        _float("ent_coef", 0.0, 0.1),
+    )
+
+
 SPEC_SPACES: Mapping[str, tuple[Dimension, ...]] = {
     "ppo": (
         LEARNING_RATE,
@@ -462,6 +475,7 @@ SPEC_SPACES: Mapping[str, tuple[Dimension, ...]] = {
         # linear, not log: 0 (A2C's default and the specification's) must stay reachable
         _float("ent_coef", 0.0, 0.1),
     ),
+    "a3c": a3c_dimensions(),
 }
 FULL_SPACES = SPEC_SPACES  # the name before --search task existed (sb3_trust.zoo's samplers use it)
 
@@ -599,11 +613,24 @@ def a2c_task_space(context: SpaceContext) -> tuple[Dimension, ...]:
     )
 
 
+A3C_N_STEPS = (5, 8, 16, 32)  # a worker's update waits for its whole rollout: short ones
+
+
+def a3c_task_space(context: SpaceContext) -> tuple[Dimension, ...]:
+    """A3C: A2C's task search (its workers compute A2C's update) with rollouts of at most 32 steps, and the
+    shared optimizer (RMSprop, as in the paper, or Adam) as A3C's own ``use_rms_prop`` argument."""
+    a2c = [d for d in a2c_task_space(context) if d.name not in ("n_steps", "optimizer_class")]
+    top = None if context.n_timesteps is None else context.n_timesteps // MIN_UPDATES
+    n_steps = [n for n in A3C_N_STEPS if top is None or n <= top] or [A3C_N_STEPS[0]]
+    return (_choice("n_steps", n_steps), *a2c, _choice("use_rms_prop", (True, False)))
+
+
 TaskSpace = Callable[[SpaceContext], tuple[Dimension, ...]]
 TASK_SPACES: dict[str, TaskSpace] = {
     "ppo": ppo_task_space,
     "trpo": trpo_task_space,
     "a2c": a2c_task_space,
+    "a3c": a3c_task_space,
 }
 """The task search of each algorithm: adding an algorithm is one entry (its function of the context)."""
 
@@ -636,6 +663,22 @@ def policy_defaults(algo: str, policy: str = "MlpPolicy") -> dict[str, Any]:
         "log_std_init": 0.0,
         "optimizer_class": th.optim.Adam,
     }
+
+
+_NO_DEFAULT = object()
+
+
+def constructor_default(algo: str, name: str) -> Any:
+    """The default of ``algo``'s constructor argument ``name`` (``_NO_DEFAULT`` if it has none or no such
+    argument)."""
+    import inspect
+
+    from sb3_trust.training import ALGORITHMS  # here: the training layer imports this module
+
+    parameter = inspect.signature(ALGORITHMS[algo].__init__).parameters.get(name)
+    if parameter is None or parameter.default is inspect.Parameter.empty:
+        return _NO_DEFAULT
+    return parameter.default
 
 
 def search_space(
@@ -680,6 +723,8 @@ def search_space(
             value = policy_kwargs.get(dimension.name)
         elif dimension.name in base:
             value = base[dimension.name]
+        elif (found := constructor_default(algo, dimension.name)) is not _NO_DEFAULT:
+            value = found  # an argument the base leaves at the algorithm's default (A3C's use_rms_prop)
         else:
             raise ValueError(f"{algo} has no argument {dimension.name!r} to search")
         if isinstance(value, LinearSchedule) and mode == "task":

@@ -1,0 +1,442 @@
+"""A3C: the worker's update is A2C's, updates of several workers reach the shared state, learning within budgets,
+save/load, callbacks, and that no worker process outlives ``learn`` (an error, a kill, Ctrl-C)."""
+
+from __future__ import annotations
+
+import copy
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+import torch.multiprocessing as tmp
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.logger import Logger
+
+from sb3_trust import A2C
+from sb3_trust.a3c import A3C, WorkerError
+from sb3_trust.a3c.worker import RUN, Channels, _Worker
+
+SMALL = dict(net_arch=[32, 32])
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _worker_processes() -> list[int]:
+    """Live children of this process that are multiprocessing workers (the standard library's resource tracker,
+    one per Python process and not a worker, is left out)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        fields = stat.rsplit(")", 1)[1].split()
+        if int(fields[1]) == os.getpid() and fields[0] != "Z" and "spawn_main" in cmdline:
+            found.append(int(entry.name))
+    return found
+
+
+def _assert_no_workers_left() -> None:
+    assert multiprocessing.active_children() == []
+    assert _worker_processes() == []
+
+
+# --- in-process workers: the update itself -------------------------------------------------------------------
+
+
+def _in_process_workers(model: A3C, n: int, total: int) -> list[_Worker]:
+    """``n`` workers of ``model`` built in this process on its shared state (no processes: each update runs
+    when the test calls it)."""
+    model._total_timesteps = total
+    ctx = tmp.get_context("spawn")
+    channels = Channels(
+        counter=ctx.Value("q", 0), control=ctx.RawValue("i", RUN), paused=ctx.Value("i", 0),
+        resume=ctx.Event(), stats_lock=ctx.Lock(), reports=ctx.Queue(),
+    )  # fmt: skip
+    tensors, optimizer_state = model._share_state()
+    spec = model._worker_spec()
+    return [_Worker(rank, spec, tensors, optimizer_state, channels) for rank in range(n)]
+
+
+# autograd (categorical), closed-form (Gaussian) and gSDE (autograd) gradients
+@pytest.mark.parametrize(("env_id", "use_sde"), [("CartPole-v1", False), ("Pendulum-v1", False), ("Pendulum-v1", True)])
+def test_worker_update_equals_a2c(env_id, use_sde):
+    kwargs = dict(n_steps=8, gamma=0.9, gae_lambda=0.95, ent_coef=0.01, vf_coef=0.4, max_grad_norm=0.5, use_sde=use_sde)
+    policy_kwargs = dict(SMALL, normalize_observations=True)
+    model = A3C("MlpPolicy", env_id, n_workers=1, seed=3, policy_kwargs=policy_kwargs, **kwargs)
+    (worker,) = _in_process_workers(model, 1, total=1000)
+    shared_before = copy.deepcopy(model.policy.state_dict())
+    # the worker's own steps, as update_once does them, with the A2C reference taken before the update
+    for local, shared in worker.pairs:
+        local.data.copy_(shared)
+    algo = worker.algo
+    algo.collect_rollouts(algo.env, worker.callback, algo.rollout_buffer, algo.n_steps)
+
+    # the reference: sb3-trust's A2C with the same settings (RMSprop as A3C's), parameters and rollout
+    a2c = A2C("MlpPolicy", env_id, seed=3, policy_kwargs=model.policy_kwargs, learning_rate=7e-4, **kwargs)
+    a2c.policy.load_state_dict(algo.policy.state_dict())  # the statistics after this rollout's merge
+    a2c.rollout_buffer = copy.deepcopy(algo.rollout_buffer)
+    a2c.set_logger(Logger(folder=None, output_formats=[]))
+    a2c.train()
+
+    worker._update(7e-4)
+    shared = model.policy.state_dict()
+    changed = 0
+    for name, value in a2c.policy.state_dict().items():
+        # same code, same numbers: equal to float32 rounding
+        np.testing.assert_allclose(shared[name].numpy(), value.numpy(), rtol=0, atol=1e-6, err_msg=name)
+        changed += int(not th.equal(shared[name], shared_before[name]))
+    assert changed >= 6  # every weight and bias moved (and the statistics)
+    for name, param in worker.shared.named_parameters():  # the worker's Parameters on the shared storage
+        reference = dict(a2c.policy.named_parameters())[name]
+        np.testing.assert_allclose(param.grad.numpy(), reference.grad.numpy(), rtol=0, atol=1e-6, err_msg=name)
+
+
+def test_two_workers_updates_reach_shared_state():
+    model = A3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, policy_kwargs=SMALL)
+    first, second = _in_process_workers(model, 2, total=1000)
+    optimizer = model.policy.optimizer
+    weight = model.policy.action_net.weight
+    state = optimizer.state[weight]
+    start = weight.detach().clone()
+    assert first.update_once()
+    after_first = weight.detach().clone()
+    assert not th.equal(after_first, start)
+    assert float(state["step"]) == 1.0  # the shared statistics advanced once
+    square_avg_first = state["square_avg"].clone()
+    assert square_avg_first.abs().sum() > 0
+
+    assert second.update_once()
+    # the second worker started from the first one's result: its local copy holds it
+    second_local = dict(second.algo.policy.named_parameters())["action_net.weight"]
+    assert th.equal(second_local.detach(), after_first)
+    assert not th.equal(weight.detach(), after_first)
+    assert float(state["step"]) == 2.0  # both steps went to the same statistics
+    assert not th.equal(state["square_avg"], square_avg_first)
+    # and the shared step counter holds both workers' steps: 2 updates of n_steps = 5
+    assert first.ch.counter.value == 10
+
+
+# --- whole runs ----------------------------------------------------------------------------------------------
+
+
+class _StepLog(BaseCallback):
+    def __init__(self) -> None:
+        super().__init__()
+        self.counts: list[int] = []
+        self.workers: set[int] = set()
+        self.rollouts = 0
+
+    def _on_rollout_start(self) -> None:
+        self.rollouts += 1
+
+    def _on_step(self) -> bool:
+        self.counts.append(self.num_timesteps)
+        self.workers.add(self.locals["worker"])
+        assert self.locals["rewards"].shape == (1,)
+        assert self.locals["dones"].shape == (1,)
+        return True
+
+
+def test_callbacks_see_every_step_and_statistics_are_shared(tmp_path):
+    model = A3C(
+        "MlpPolicy", "Pendulum-v1", n_workers=2, seed=0, n_steps=10,
+        policy_kwargs=dict(SMALL, normalize_observations=True),
+    )  # fmt: skip
+    log = _StepLog()
+    checkpoints = CheckpointCallback(save_freq=1000, save_path=str(tmp_path / "ckpt"), name_prefix="a3c")
+    evaluations = EvalCallback(
+        gym.make("Pendulum-v1"), eval_freq=1000, n_eval_episodes=1, log_path=str(tmp_path / "eval"), verbose=0
+    )
+    model.learn(2000, callback=[log, checkpoints, evaluations], progress_bar=True)
+    # 2000 steps = 200 updates of 10 steps; every step seen once, in order, by the main process
+    assert log.counts == list(range(1, 2001))
+    assert model.num_timesteps == 2000
+    assert log.rollouts == 200
+    assert model._n_updates == 200
+    assert log.workers == {0, 1}
+    assert sorted(p.name for p in (tmp_path / "ckpt").iterdir()) == ["a3c_1000_steps.zip", "a3c_2000_steps.zip"]
+    assert evaluations.evaluations_timesteps == [1000, 2000]
+    # every worker merged its observations into the one shared set of statistics: 2000 + the initial 1e-4
+    rms = model.policy.obs_normalizer.stats["obs"]
+    assert float(rms.count) == pytest.approx(2000 + 1e-4)
+    # the optimizer's shared step counter: 200 steps, less any increment lost to two workers adding at once
+    steps = float(model.policy.optimizer.state[model.policy.action_net.weight]["step"])
+    assert 180 <= steps <= 200
+    _assert_no_workers_left()
+
+
+def test_save_load_predicts_identically(tmp_path):
+    model = A3C("MlpPolicy", "Pendulum-v1", n_workers=2, seed=1, policy_kwargs=dict(SMALL, normalize_observations=True))
+    model.learn(1000)
+    path = tmp_path / "a3c.zip"
+    model.save(path)
+    loaded = A3C.load(path, env="Pendulum-v1")
+    obs = np.stack([model.observation_space.sample() for _ in range(20)])
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    for name, value in model.policy.state_dict().items():
+        assert th.equal(value, loaded.policy.state_dict()[name]), name
+    assert loaded.num_timesteps == 1000
+    assert loaded.n_workers == 2
+    for name, value in model.policy.optimizer.state_dict()["state"][0].items():
+        assert th.equal(th.as_tensor(value), th.as_tensor(loaded.policy.optimizer.state_dict()["state"][0][name]))
+    # the loaded model trains on (its shared state is made again) and is not an A2C zip
+    loaded.learn(200, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 1200
+    a2c = A2C("MlpPolicy", "Pendulum-v1")
+    a2c.save(tmp_path / "a2c.zip")
+    with pytest.raises(ValueError, match="holds no A3C model"):
+        A3C.load(tmp_path / "a2c.zip")
+    _assert_no_workers_left()
+
+
+# Budgets and thresholds from calibration runs of this code (2 workers, 10 deterministic evaluation episodes,
+# seeds 0-4); asynchrony makes runs of one seed differ too, so the margins are wide.
+def test_learns_cartpole():
+    # 30k steps, zoo_configs/a3c.yml's CartPole entry (32-step rollouts, RMSprop 1e-3, ent_coef 0.01, GAE 0.95,
+    # normalized advantages, clipping 0.5, 64-64 Tanh trunk). Calibration: 116.8, 193.4, 95.5, 157.5, 91.4 (an
+    # untrained policy's deterministic return is ~9.4) -> threshold 60
+    model = A3C(
+        "MlpPolicy", "CartPole-v1", n_workers=2, seed=0, n_steps=32, learning_rate=1e-3, ent_coef=0.01,
+        gae_lambda=0.95, max_grad_norm=0.5, normalize_advantage=True,
+        policy_kwargs=dict(net_arch=[64, 64], activation_fn=th.nn.Tanh),
+    )  # fmt: skip
+    model.learn(30_000)
+    mean, _ = evaluate_policy(model, gym.make("CartPole-v1"), n_eval_episodes=10, deterministic=True)
+    assert mean >= 60
+
+
+def test_learns_pendulum():
+    # 100k steps, zoo_configs/a3c.yml's Pendulum entry: sb3-trust A2C's Pendulum test settings (RL Zoo's, gSDE,
+    # RMSprop 1.5e-3, 8-step rollouts). Calibration: -376.9, -391.7, -449.1, -806.8, -300.7 (untrained ~ -1400)
+    # -> threshold -1000
+    model = A3C(
+        "MlpPolicy", "Pendulum-v1", n_workers=2, seed=0, ent_coef=0.0, max_grad_norm=0.5, n_steps=8,
+        gae_lambda=0.9, vf_coef=0.4, gamma=0.9, learning_rate=1.5e-3, use_sde=True,
+        policy_kwargs=dict(net_arch=[64, 64], normalize_observations=True, log_std_init=-2, ortho_init=False),
+    )  # fmt: skip
+    model.learn(100_000)
+    mean, _ = evaluate_policy(model, gym.make("Pendulum-v1"), n_eval_episodes=10, deterministic=True)
+    assert mean >= -1000
+
+
+# --- errors, kills, interrupts ---------------------------------------------------------------------------------
+
+
+class _FailingEnv(gym.Wrapper):
+    """CartPole whose ``step`` raises after 300 steps in the worker whose environment was seeded 11."""
+
+    def __init__(self) -> None:
+        super().__init__(gym.make("CartPole-v1"))
+        self.steps = 0
+        self.doomed = False
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self.doomed = seed == 11
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, action):
+        self.steps += 1
+        if self.doomed and self.steps > 300:
+            raise RuntimeError("the simulator broke")
+        return self.env.step(action)
+
+
+def test_worker_exception_stops_the_run():
+    model = A3C("MlpPolicy", _FailingEnv, n_workers=2, seed=10, policy_kwargs=SMALL)
+    with pytest.raises(WorkerError, match=r"^A3C worker 1 raised RuntimeError: the simulator broke$") as info:
+        model.learn(100_000)
+    assert info.value.worker == 1
+    assert "the simulator broke" in info.value.worker_traceback
+    assert isinstance(info.value.__cause__, RuntimeError)
+    _assert_no_workers_left()
+
+
+class _KillWorker(BaseCallback):
+    def _on_step(self) -> bool:
+        if self.num_timesteps == 500:
+            os.kill(self.model._pool.processes[1].pid, signal.SIGKILL)
+        return True
+
+
+def test_killed_worker_stops_the_run():
+    model = A3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, policy_kwargs=SMALL)
+    with pytest.raises(WorkerError, match=r"^A3C worker 1 \(pid \d+\) killed by SIGKILL$"):
+        model.learn(1_000_000, callback=_KillWorker())
+    # noticed while the other worker's reports keep coming (20 ms batches; 30k steps are seconds of its steps)
+    assert model.num_timesteps < 30_000
+    _assert_no_workers_left()
+
+
+def test_callback_stop_ends_workers():
+    class Stop(BaseCallback):
+        def _on_step(self) -> bool:
+            return self.num_timesteps < 700
+
+    model = A3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, policy_kwargs=SMALL)
+    model.learn(1_000_000, callback=Stop())
+    assert model.num_timesteps == 700
+    _assert_no_workers_left()
+
+
+def test_ctrl_c_stops_every_worker(tmp_path):
+    script = tmp_path / "run.py"
+    pids = tmp_path / "pids"
+    script.write_text(
+        textwrap.dedent(
+            f"""
+            import sys
+            from stable_baselines3.common.callbacks import BaseCallback
+            from sb3_trust.a3c import A3C
+
+            class Announce(BaseCallback):
+                def _on_step(self):
+                    if self.num_timesteps == 100:
+                        pids = [p.pid for p in self.model._pool.processes]
+                        open({str(pids)!r}, "w").write(" ".join(map(str, pids)))
+                    return True
+
+            if __name__ == "__main__":
+                A3C("MlpPolicy", "CartPole-v1", n_workers=2, policy_kwargs=dict(net_arch=[32])).learn(
+                    10_000_000, callback=Announce()
+                )
+            """
+        )
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    # SIGINT's default disposition in the child even when this test runs in the background (where it is ignored)
+    process = subprocess.Popen(
+        [sys.executable, str(script)], env=env, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not pids.exists() or not pids.read_text():
+        assert process.poll() is None, process.stderr.read()
+        assert time.monotonic() < deadline
+        time.sleep(0.1)
+    workers = [int(pid) for pid in pids.read_text().split()]
+    assert len(workers) == 2
+    assert all(Path(f"/proc/{pid}").exists() for pid in workers)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode != 0
+    assert stderr.strip().splitlines()[-1] == "KeyboardInterrupt"
+    # the workers were joined (reaped) before the main process left: none is still there
+    assert not any(Path(f"/proc/{pid}").exists() for pid in workers)
+
+
+# --- bad input -----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n_workers", [0, -1, 1.5, True, "2", None])
+def test_n_workers_must_be_a_positive_integer(n_workers):
+    with pytest.raises(ValueError, match=r"^n_workers must be"):
+        A3C("MlpPolicy", "CartPole-v1", n_workers=n_workers)
+
+
+def test_more_workers_than_the_machine_can_start():
+    with pytest.raises(ValueError, match=r"^n_workers must be at most \d+ on this machine .*, got 10000000$"):
+        A3C("MlpPolicy", "CartPole-v1", n_workers=10_000_000)
+
+
+def test_env_that_cannot_be_sent_to_a_worker():
+    env = gym.make("CartPole-v1")
+    env.unwrapped.lock = __import__("threading").Lock()  # a lock cannot be pickled
+    with pytest.raises(ValueError, match=r"cannot be sent to a worker process .*pass an env id or a callable"):
+        A3C("MlpPolicy", env)
+    with pytest.raises(ValueError, match="not a VecEnv"):
+        A3C("MlpPolicy", make_vec_env("CartPole-v1", n_envs=2))
+
+
+def test_other_bad_input():
+    with pytest.raises(ValueError, match=r"^A3C shares the statistics of RMSprop or Adam"):
+        A3C("MlpPolicy", "CartPole-v1", policy_kwargs=dict(optimizer_class=th.optim.SGD))
+    with pytest.raises(ValueError, match=r"^device must be 'cpu' or 'auto'"):
+        A3C("MlpPolicy", "CartPole-v1", device="cuda")
+    with pytest.raises(ValueError, match=r"^start_method must be one of 'spawn', 'forkserver', got 'fork'"):
+        A3C("MlpPolicy", "CartPole-v1", start_method="fork")
+
+
+# --- everywhere the others are: configs, command line, tuner -----------------------------------------------
+
+
+def test_shipped_zoo_config_builds():
+    from sb3_trust.config import load_zoo_file
+    from sb3_trust.training import build_model, resolve_run_config
+
+    path = REPO / "zoo_configs" / "a3c.yml"
+    for key in load_zoo_file(path):
+        env_id = "Acrobot-v1" if key == "default" else key
+        model = build_model(resolve_run_config(algo="a3c", env_id=env_id, config_path=path, seed=0), device="cpu")
+        assert isinstance(model, A3C)
+        assert model.n_workers == 2
+
+
+def test_command_line_train_eval_resume(tmp_path, capsys):
+    from sb3_trust.cli import main
+
+    out = tmp_path / "run"
+    args = ["train", "--algo", "a3c", "--env", "CartPole-v1", "--n-workers", "2", "--n-timesteps", "600"]
+    args += ["--seed", "0", "--output", str(out), "--checkpoint-every", "300", "--no-progress-bar"]
+    assert main([*args, "-p", "policy_kwargs=dict(net_arch=[16])"]) == 0
+    assert load_zoo_file_entry(out / "config.yml")["n_workers"] == 2
+    capsys.readouterr()
+    assert main(["eval", str(out / "model.zip"), "--n-episodes", "2", "--json"]) == 0
+    assert '"algo": "a3c"' in capsys.readouterr().out
+    # resume: the run as if stopped after its first checkpoint
+    (out / "model.zip").unlink()
+    (out / "evaluation.json").unlink()
+    (out / "checkpoints" / "checkpoint_600_steps.zip").unlink()
+    assert main(["train", "--resume", str(out), "--no-progress-bar"]) == 0
+    assert "resuming from" in capsys.readouterr().err
+    assert A3C.load(out / "model.zip").num_timesteps == 600
+    _assert_no_workers_left()
+
+
+def load_zoo_file_entry(path: Path) -> dict:
+    from sb3_trust.config import load_zoo_file
+
+    return next(iter(load_zoo_file(path).values()))
+
+
+def test_command_line_bad_input(capsys):
+    from sb3_trust.cli import main
+
+    assert main(["train", "--algo", "ppo", "--env", "CartPole-v1", "--n-workers", "2"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "sb3-trust: error: --n-workers is for --algo a3c (--algo ppo steps --n-envs environments)"
+    )
+    assert main(["train", "--algo", "a3c", "--env", "CartPole-v1", "--n-envs", "2", "--n-timesteps", "10"]) == 2
+    assert "set --n-workers instead of n_envs=2" in capsys.readouterr().err
+
+
+def test_tuner_space():
+    from sb3_trust.presets import preset_kwargs
+    from sb3_trust.tuning.spaces import search_space
+
+    base = preset_kwargs("a3c", "default") | {"n_steps": 5}
+    space = search_space("a3c", base, mode="spec")
+    assert [d.name for d in space.dimensions] == ["learning_rate", "gamma", "gae_lambda", "n_steps", "ent_coef"]
+    # the task search: A2C's dimensions with short rollouts and the shared optimizer, which the preset leaves at
+    # A3C's constructor default (RMSprop)
+    space = search_space("a3c", base, mode="task")
+    names = [d.name for d in space.dimensions]
+    assert names[0] == "n_steps"
+    assert names[-1] == "use_rms_prop"
+    assert "optimizer_class" not in names
+    n_steps = next(d for d in space.dimensions if d.name == "n_steps")
+    assert n_steps.choices == (5, 8, 16, 32)
