@@ -65,7 +65,7 @@ SETTINGS: dict[str, dict[str, Any]] = {
     ),
 }
 CSV_FIELDS = {
-    "throughput": ["env", "config", "workers", "repeat", "steps", "whole_steps_per_s", "steady_steps_per_s",
+    "throughput": ["env", "config", "workers", "n_steps", "repeat", "steps", "whole_steps_per_s", "steady_steps_per_s",
                    "start_s", "load_before", "commit"],
     "learning": ["env", "algo", "workers", "seed", "threshold", "reached", "steps", "train_seconds",
                  "last_eval", "budget", "load_before", "commit"],
@@ -104,10 +104,10 @@ def build(config: str, env_id: str, workers: int, seed: int, settings: dict[str,
     return A2C("MlpPolicy", env, seed=seed, **kwargs)
 
 
-def run_throughput(env_id: str, config: str, workers: int, steps: int) -> dict[str, Any]:
+def run_throughput(env_id: str, config: str, workers: int, steps: int, n_steps: int) -> dict[str, Any]:
     load = load_average()
     start = time.perf_counter()
-    model = build(config, env_id, workers, 0, SETTINGS[env_id])
+    model = build(config, env_id, workers, 0, {**SETTINGS[env_id], "n_steps": n_steps})
     timing = Timing()
     model.learn(steps, callback=timing)
     end = time.perf_counter()
@@ -209,24 +209,25 @@ def append_row(path: Path, fields: list[str], row: dict[str, Any]) -> None:
 
 
 def throughput_table(rows: list[dict[str, str]]) -> str:
-    groups: dict[tuple[str, str, str], list[dict[str, str]]] = {}
+    groups: dict[tuple[str, str, int, str], list[dict[str, str]]] = {}
     for row in rows:
-        groups.setdefault((row["env"], row["workers"], row["config"]), []).append(row)
+        groups.setdefault((row["env"], row["workers"], int(row["n_steps"]), row["config"]), []).append(row)
     lines = [
-        "| env | K | config | runs | whole learn() steps/s (median) | steady steps/s (median) | x A2C in process "
-        "(steady) | start-up s |",
-        "|---|---|---|---|---|---|---|---|",
+        "| env | K | n_steps | config | runs | whole learn() steps/s (median) | steady steps/s (median) "
+        "| x A2C in process (steady) | start-up s |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for (env, workers, config), group in sorted(groups.items()):
+    for (env, workers, n_steps, config), group in sorted(groups.items()):
         steady = statistics.median(float(r["steady_steps_per_s"]) for r in group)
         whole = statistics.median(float(r["whole_steps_per_s"]) for r in group)
         start = statistics.median(float(r["start_s"]) for r in group)
-        reference = groups.get((env, workers, "a2c-dummy"))
+        reference = groups.get((env, workers, n_steps, "a2c-dummy"))
         ratio = ""
         if reference:
             ratio = f"{steady / statistics.median(float(r['steady_steps_per_s']) for r in reference):.2f}"
         lines.append(
-            f"| {env} | {workers} | {config} | {len(group)} | {whole:.0f} | {steady:.0f} | {ratio} | {start:.1f} |"
+            f"| {env} | {workers} | {n_steps} | {config} | {len(group)} | {whole:.0f} | {steady:.0f} | {ratio} "
+            f"| {start:.1f} |"
         )
     return "\n".join(lines)
 
@@ -261,6 +262,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--workers", nargs="+", type=int, default=[1, 2], help="K: A3C workers = A2C envs")
     parser.add_argument("--steps", type=int, default=20_000, help="throughput: steps per run")
     parser.add_argument("--repeats", type=int, default=3, help="throughput: runs of each configuration")
+    parser.add_argument(
+        "--n-steps",
+        nargs="+",
+        type=int,
+        default=None,
+        help="throughput: rollout lengths to measure, each for both algorithms (default: the env's setting)",
+    )
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4], help="learning: seeds")
     parser.add_argument("--budget", type=int, default=None, help="learning: step budget (default per env)")
     parser.add_argument("--eval-freq", type=int, default=5_000, help="learning: steps between evaluations")
@@ -283,18 +291,27 @@ def main(argv: list[str] | None = None) -> None:
     commit = git_commit()
     print(f"sb3-trust {sb3_trust.__version__} at {commit}; {cpu_model()}, {os.cpu_count()} cores", flush=True)
     if args.mode == "throughput":
-        done = {(r["env"], r["config"], r["workers"], r["repeat"]) for r in rows}
+        done = {(r["env"], r["config"], r["workers"], r["n_steps"], r["repeat"]) for r in rows}
         for repeat in range(args.repeats):
             for env_id in args.envs:
                 for workers in args.workers:
-                    for config in ("a3c", "a2c-dummy", "a2c-subproc"):
-                        if (env_id, config, str(workers), str(repeat)) in done:
-                            continue
-                        result = run_throughput(env_id, config, workers, args.steps)
-                        row = dict(env=env_id, config=config, workers=workers, repeat=repeat, commit=commit, **result)
-                        append_row(args.csv, fields, row)
-                        rows.append({k: str(v) for k, v in row.items()})
-                        print(row, flush=True)
+                    for n_steps in args.n_steps or [SETTINGS[env_id]["n_steps"]]:
+                        for config in ("a3c", "a2c-dummy", "a2c-subproc"):
+                            if (env_id, config, str(workers), str(n_steps), str(repeat)) in done:
+                                continue
+                            result = run_throughput(env_id, config, workers, args.steps, n_steps)
+                            row = dict(
+                                env=env_id,
+                                config=config,
+                                workers=workers,
+                                n_steps=n_steps,
+                                repeat=repeat,
+                                commit=commit,
+                                **result,
+                            )
+                            append_row(args.csv, fields, row)
+                            rows.append({k: str(v) for k, v in row.items()})
+                            print(row, flush=True)
         print(throughput_table(rows))
     else:
         done = {(r["env"], r["algo"], r["workers"], r["seed"]) for r in rows}

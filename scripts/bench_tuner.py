@@ -338,7 +338,7 @@ def compare(args: argparse.Namespace) -> None:
         start = "shipped entries" if both_ship_an_entry(task) else "library defaults"
         common = {"task": task.name, "algo": task.algo, "env_id": task.env_id, "start": start}
         budget = {"n_trials": task.n_trials, "n_timesteps": task.n_timesteps, "n_jobs": args.n_jobs}
-        for tuner in TUNERS:
+        for tuner in args.tuners:
             config_file = configs / f"{task.algo}_{task.env_id}_{tuner}.txt"
             if not rows.find(kind="tune", task=task.name, tuner=tuner, **budget) or not config_file.exists():
                 with tempfile.TemporaryDirectory() as scratch:
@@ -497,6 +497,13 @@ def main() -> None:
     )
     parser.add_argument("--n-evaluations", type=int, default=5, help="evaluations per trial (both tuners)")
     parser.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation while tuning")
+    parser.add_argument(
+        "--tuners",
+        nargs="+",
+        choices=TUNERS,
+        default=list(TUNERS),
+        help="compare: run only these tuners' units (the table pairs them from the CSV, so the other's can run later)",
+    )
     parser.add_argument("--n-jobs", type=int, default=2, help="sb3-trust: processes; RL Zoo: threads")
     parser.add_argument("--seeds", type=int, default=5, help="fresh seeds the found configs are retrained with")
     parser.add_argument("--episodes", type=int, default=10, help="deterministic episodes per re-evaluation")
