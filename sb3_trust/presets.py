@@ -103,6 +103,11 @@ def preset_kwargs(algo: str, name: str) -> dict[str, Any]:
     keep their meaning, and ``n_steps``, ``batch_size``, ``n_epochs`` and ``clip_range`` are dropped (A2C
     takes one gradient step per short rollout, unclipped).
 
+    :param algo: ``"trpo"``, ``"ppo"``, ``"a2c"`` or ``"a3c"`` (A3C's workers compute A2C's update: A2C's
+        mapping)
+    :param name: a key of :data:`PRESETS`: ``"default"``, ``"manipulation"``, ``"locomotion"`` or
+        ``"stochastic"``
+    :return: keyword arguments for the algorithm's constructor, e.g. ``PPO("MlpPolicy", env, **kwargs)``
     :raises ValueError: for an unknown algorithm or preset, listing the valid names
     """
     if algo not in _RENAMES:

@@ -167,7 +167,12 @@ class A2C(TrustOnPolicyAlgorithm):
     def loss_gradients(self, data: RolloutTensors) -> A2CGradients:
         """The A2C loss of the rollout ``data`` and its gradient, written to the policy's ``.grad`` tensors
         (not clipped, no optimizer step): what :meth:`train` steps on, and what each A3C worker applies to the
-        shared parameters."""
+        shared parameters.
+
+        :param data: the rollout's observations, actions, advantages and returns as tensors
+        :return: the three loss terms (policy, value, entropy), the parameters whose ``.grad`` was written, and
+            the closed-form network used (``None``: autograd through the policy)
+        """
         advantages = data.advantages
         if self.normalize_advantage:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)

@@ -313,7 +313,16 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
     ) -> SelfA3C:
         """Train for ``total_timesteps`` environment steps over all workers.
 
+        The workers start here and are stopped, and joined, whenever ``learn`` returns or raises.
+
+        :param total_timesteps: environment steps over all workers (the run ends when they are all reserved)
+        :param callback: SB3 callback(s), run in the main process: each worker update is a rollout for them
         :param log_interval: updates (of all workers together) between two rows of the logger
+        :param tb_log_name: the name of the run for TensorBoard logging
+        :param reset_num_timesteps: whether to reset the step counter (``False`` continues a loaded run)
+        :param progress_bar: display a progress bar using tqdm and rich
+        :return: the trained model
+        :raises WorkerError: when a worker raises or dies; the others are stopped first
         """
         check_number("total_timesteps", total_timesteps, low=0, integer=True)
         check_number("log_interval", log_interval, low=1, integer=True)

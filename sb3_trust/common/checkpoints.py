@@ -428,9 +428,13 @@ class Checkpoint:
     ``checkpoint.model.learn(checkpoint.remaining_timesteps, reset_num_timesteps=False, ...)``."""
 
     model: BaseAlgorithm
+    """The model, with its parameters, optimizer states, counters and (with an env) generators restored."""
     path: Path
+    """The checkpoint file that was loaded."""
     num_timesteps: int
+    """Steps trained when the checkpoint was written."""
     total_timesteps: int
+    """Steps the run trains to."""
     metadata: dict[str, Any]
     """What the run stored with it (``sb3-trust train``: its settings)."""
     logger_values: dict[str, Any]
@@ -467,8 +471,14 @@ def load_checkpoint(
     checkpoint as SB3's ``load`` and ``pickle`` do: only for files you trust, such as checkpoints of format 1
     (an earlier sb3-trust), which the safe path refuses.
 
+    :param source: a checkpoint zip, or a folder: its newest checkpoint that verifies (damaged ones are set
+        aside as ``*.damaged``)
+    :param env: the environment to continue on, without ``VecNormalize`` (``None``: predict only)
+    :param device: torch device to load the model on
     :param algo_class: the model's class (default: the one recorded in the checkpoint; on the safe path, only a
         class of a module already imported)
+    :param trust_pickles: read the checkpoint by unpickling, as SB3's ``load`` does (only for files you trust)
+    :return: the model and the step counts to continue from
     :raises FileNotFoundError: for a missing path
     :raises ValueError: if ``source`` is not a complete checkpoint, or a folder without one
     :raises SafeLoadError: (a ``ValueError``) for a checkpoint that cannot be read without unpickling
@@ -553,7 +563,12 @@ def _algorithm_class(name: str, path: Path, *, trust_pickles: bool = False) -> t
 
 class TrainingInterrupted(KeyboardInterrupt):
     """Training stopped on a signal after saving a checkpoint (a ``KeyboardInterrupt``, so that
-    ``except Exception`` does not swallow it)."""
+    ``except Exception`` does not swallow it).
+
+    :param signal_number: the signal that stopped training (``signal.SIGINT`` or ``signal.SIGTERM``)
+    :param checkpoint: the checkpoint written on the way out (``None``: none could be saved)
+    :param num_timesteps: the step count the checkpoint holds
+    """
 
     def __init__(self, signal_number: int, checkpoint: Path | None, num_timesteps: int | None = None) -> None:
         self.signal_number = signal_number

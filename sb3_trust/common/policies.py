@@ -413,11 +413,24 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
     Takes every argument of SB3's ``ActorCriticPolicy``; the defaults that differ are ``net_arch``
     (``dict(pi=[256, 256], vf=[256, 256])``) and the two below.
 
+    :param observation_space: Observation space
+    :param action_space: Action space
+    :param lr_schedule: Learning rate schedule (could be constant)
+    :param net_arch: The specification of the policy and value networks: ``dict(pi=[...], vf=[...])`` for
+        separate actor and critic layer widths, a list for the same widths in both; ``None`` gives the class's
+        ``default_net_arch`` (256-256 here; no hidden layer after a ``NatureCNN`` features extractor)
+    :param activation_fn: Activation function of the hidden layers; ``None`` gives the class's
+        ``default_activation_fn`` (``nn.Tanh`` here)
+    :param args: SB3's ``ActorCriticPolicy`` arguments after ``activation_fn``, passed on unchanged
+        (``ortho_init``, ``use_sde``, ``log_std_init``, ...)
     :param normalize_observations: normalize observations with running mean and variance kept in the policy's
         state (updated only from collected rollouts), clipped to ``[-clip_observations, clip_observations]``
     :param normalize_rewards: scale rewards by the running std of the discounted return (statistics kept in
         the policy's state)
     :param clip_observations: clip range of normalized observations
+    :param kwargs: SB3's ``ActorCriticPolicy`` keyword arguments (``features_extractor_class``,
+        ``optimizer_class``, ``optimizer_kwargs``, ...); with Adam and no ``optimizer_kwargs``, SB3's
+        ``eps=1e-5`` and the fused kernel where this torch has it
     """
 
     obs_normalizer: ObservationNormalizer | None
@@ -609,7 +622,12 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
 
 class MultiInputTrustActorCriticPolicy(TrustActorCriticPolicy):
     """:class:`TrustActorCriticPolicy` for ``Dict`` observations (goal-conditioned robot environments):
-    the entries are flattened and concatenated by SB3's ``CombinedExtractor``."""
+    the entries are flattened and concatenated by SB3's ``CombinedExtractor``.
+
+    :param args: :class:`TrustActorCriticPolicy`'s positional arguments
+    :param features_extractor_class: Features extractor to use (default SB3's ``CombinedExtractor``)
+    :param kwargs: :class:`TrustActorCriticPolicy`'s keyword arguments
+    """
 
     def __init__(
         self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any
@@ -622,7 +640,9 @@ class SharedActorCriticPolicy(TrustActorCriticPolicy):
     head and a linear critic head.
 
     ``net_arch`` as a list gives the trunk's layer sizes; as ``dict(pi=[...], vf=[...])`` it builds SB3's
-    separate networks instead (useful to compare with SB3's A2C at an identical network).
+    separate networks instead (useful to compare with SB3's A2C at an identical network). Every other argument
+    is :class:`TrustActorCriticPolicy`'s; ``None`` for ``net_arch`` and ``activation_fn`` gives a 256-256 ReLU
+    trunk.
     """
 
     default_net_arch: Any = SPEC_SHARED_ARCH
@@ -638,7 +658,12 @@ class SharedActorCriticPolicy(TrustActorCriticPolicy):
 
 
 class MultiInputSharedActorCriticPolicy(SharedActorCriticPolicy):
-    """:class:`SharedActorCriticPolicy` for ``Dict`` observations."""
+    """:class:`SharedActorCriticPolicy` for ``Dict`` observations.
+
+    :param args: :class:`SharedActorCriticPolicy`'s positional arguments
+    :param features_extractor_class: Features extractor to use (default SB3's ``CombinedExtractor``)
+    :param kwargs: :class:`SharedActorCriticPolicy`'s keyword arguments
+    """
 
     def __init__(
         self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any
@@ -650,7 +675,12 @@ class CnnTrustActorCriticPolicy(TrustActorCriticPolicy):
     """:class:`TrustActorCriticPolicy` for image observations: SB3's ``NatureCNN`` features extractor (shared
     by actor and critic, as in SB3's ``CnnPolicy``), then by default no hidden layer before the heads (SB3's
     default after ``NatureCNN``). Images are scaled to [0, 1] as in SB3 (``normalize_images``); channel-last
-    images are transposed by SB3's ``VecTransposeImage``, which the algorithms add."""
+    images are transposed by SB3's ``VecTransposeImage``, which the algorithms add.
+
+    :param args: :class:`TrustActorCriticPolicy`'s positional arguments
+    :param features_extractor_class: Features extractor to use (default SB3's ``NatureCNN``)
+    :param kwargs: :class:`TrustActorCriticPolicy`'s keyword arguments
+    """
 
     def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = NatureCNN, **kwargs: Any):
         super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
@@ -658,7 +688,12 @@ class CnnTrustActorCriticPolicy(TrustActorCriticPolicy):
 
 class CnnSharedActorCriticPolicy(SharedActorCriticPolicy):
     """:class:`SharedActorCriticPolicy` (A2C) for image observations: SB3's ``NatureCNN``, then by default no
-    trunk layer before the actor and critic heads, as SB3's A2C ``CnnPolicy``."""
+    trunk layer before the actor and critic heads, as SB3's A2C ``CnnPolicy``.
+
+    :param args: :class:`SharedActorCriticPolicy`'s positional arguments
+    :param features_extractor_class: Features extractor to use (default SB3's ``NatureCNN``)
+    :param kwargs: :class:`SharedActorCriticPolicy`'s keyword arguments
+    """
 
     def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = NatureCNN, **kwargs: Any):
         super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)

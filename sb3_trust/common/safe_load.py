@@ -304,6 +304,17 @@ def safe_load(
     """Load a model of ``algo_class`` (any SB3 ``BaseAlgorithm`` subclass) from a zip without unpickling, as
     SB3's ``load`` does otherwise; the arguments are SB3's.
 
+    :param algo_class: the algorithm class to build (``TRPO``, SB3's ``PPO``, ...)
+    :param path: path to the file (or a file-like object) to load the model from
+    :param env: the environment to run the loaded model on (can be ``None`` to only predict); its spaces must be
+        the model's, and a space the zip prints only in part is taken from it
+    :param device: torch device on which the model is loaded
+    :param custom_objects: items of the zip's ``data`` to replace instead of reading them, e.g.
+        ``{"learning_rate": 3e-4}``
+    :param print_system_info: print the system information of the saved model beside this one's
+    :param force_reset: reset ``env`` before the next ``learn`` (SB3's default; avoids unexpected behaviour)
+    :param kwargs: attributes to set on the model after loading (SB3's ``load`` takes the same)
+    :return: the loaded model
     :raises FileNotFoundError: for a missing file
     :raises SafeLoadError: for an item that cannot be read without unpickling (a :class:`ValueError`)
     :raises ValueError: for a file that is not a model zip, a damaged one, an entry of more than tensors, an env
@@ -483,6 +494,17 @@ class SafeLoadMixin(BaseAlgorithm):
         schedules in the zip: only for files you trust, when the safe path refuses one (a custom policy class,
         a callable schedule). The other arguments are SB3's.
 
+        :param path: path to the file (or a file-like object) to load the model from
+        :param env: the environment to run the loaded model on (can be ``None`` to only predict); its spaces must be
+            the model's, and a space the zip prints only in part is taken from it
+        :param device: torch device on which the model is loaded
+        :param custom_objects: items of the zip's ``data`` to replace instead of reading them, e.g.
+            ``{"learning_rate": 3e-4}``
+        :param print_system_info: print the system information of the saved model beside this one's
+        :param force_reset: reset ``env`` before the next ``learn`` (SB3's default; avoids unexpected behaviour)
+        :param trust_pickles: unpickle as SB3's ``load`` does (only for files you trust)
+        :param kwargs: attributes to set on the model after loading (SB3's ``load`` takes the same)
+        :return: the loaded model
         :raises SafeLoadError: (a ``ValueError``) naming an item the safe path cannot read
         """
         if trust_pickles:

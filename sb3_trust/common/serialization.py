@@ -83,6 +83,7 @@ def register_safe_classes(*classes: type) -> None:
     Only classes whose construction from saved arguments runs library code are safe to list: the loader calls
     them with the zip's (JSON) arguments.
 
+    :param classes: the classes to add to the allowlist, e.g. ``register_safe_classes(MyPolicy)``
     :raises TypeError: for something that is not a class
     """
     for cls in classes:
