@@ -52,7 +52,7 @@ nav:
   - Changelog: changelog.md
 
 # tables made by the benchmark scripts beside their CSVs; the pages include or link them
-# the griffe extension the API reference uses; not a page
+# the griffe extension the API reference uses and the hook below; not pages
 exclude_docs: |
   /_ext/
 
@@ -79,6 +79,9 @@ markdown_extensions:
       anchor_linenums: true
   - pymdownx.inlinehilite
   - pymdownx.magiclink
+
+hooks:
+  - docs/_ext/wide_pages.py
 
 plugins:
   - search
