@@ -25,6 +25,7 @@ from sb3_trust.tuning.spaces import (
     MAX_ROLLOUT,
     MIN_ROLLOUT,
     SCHEDULE_DIMENSION,
+    SearchSpace,
     SpaceContext,
     fit_batch_size,
     net_arch_label,
@@ -37,15 +38,25 @@ N_TIMESTEPS = 20_000  # rollouts of at most 20_000 / 4 = 5_000 steps
 N_SAMPLES = 40
 
 
-def sampled(algo: str, actions: str, n_envs: int) -> tuple[RunConfig, object, list[tuple[dict, dict]]]:
-    """The base run, its task space, and N_SAMPLES (recorded values, constructor arguments) pairs."""
-    run = resolve_run_config(algo=algo, env_id=ENVS[actions], preset="default", n_timesteps=N_TIMESTEPS, n_envs=n_envs)
+def sampled(
+    algo: str,
+    actions: str,
+    n_envs: int,
+    *,
+    overrides: tuple[str, ...] = (),
+    fixed: tuple[str, ...] = (),
+    n_samples: int = N_SAMPLES,
+) -> tuple[RunConfig, SearchSpace, list[tuple[dict, dict]]]:
+    """The base run, its task space, and ``n_samples`` (recorded values, constructor arguments) pairs."""
+    run = resolve_run_config(
+        algo=algo, env_id=ENVS[actions], preset="default", n_timesteps=N_TIMESTEPS, n_envs=n_envs, overrides=overrides
+    )
     space = search_space(
-        algo, run.hyperparameters, n_envs=n_envs, box_actions=actions == "box", n_timesteps=N_TIMESTEPS
+        algo, run.hyperparameters, n_envs=n_envs, box_actions=actions == "box", n_timesteps=N_TIMESTEPS, fixed=fixed
     )
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     samples = []
-    for _ in range(N_SAMPLES):
+    for _ in range(n_samples):
         trial = study.ask()
         arguments = space.suggest(trial)
         study.tell(trial, 0.0)
@@ -62,10 +73,9 @@ def test_every_sampled_trial_constructs_and_keeps_the_constraints(algo, actions,
     for recorded, arguments in samples:
         hyperparameters = with_overrides(run.hyperparameters, arguments)
         rollout = hyperparameters["n_steps"] * n_envs
-        if algo != "a2c":  # PPO and TRPO: rollouts of 64..8192 steps that fit four times into the trial, or the
-            # base's own (the preset's 2048 steps: 6144 with 3 envs), to which the range is widened
-            base_rollout = hyperparameters["n_steps"] == run.hyperparameters["n_steps"]
-            assert MIN_ROLLOUT <= rollout <= min(MAX_ROLLOUT, N_TIMESTEPS // 4) or base_rollout
+        if algo != "a2c":  # PPO and TRPO: rollouts of 64..8192 steps that fit four times into the trial; the
+            # base's own (the preset's 2048 steps: 6144 with 3 envs) does not widen the range (trial 0 trains it)
+            assert MIN_ROLLOUT <= rollout <= min(MAX_ROLLOUT, N_TIMESTEPS // 4)
             batch_size = hyperparameters["batch_size"]
             assert rollout % batch_size == 0, (rollout, batch_size)
             assert batch_size <= rollout
@@ -132,6 +142,51 @@ def test_minibatches_and_rollouts_by_hand():
     assert rollout_n_steps(SpaceContext(n_envs=1, n_timesteps=20_000)) == (64, 128, 256, 512, 1024, 2048, 4096)
     assert net_arch_label({"pi": [64, 64], "vf": [64, 64]}) == "64-64"
     assert net_arch_label({"pi": [64], "vf": [256]}) == "pi:64,vf:256"
+
+
+@pytest.mark.parametrize(
+    ("overrides", "n_envs", "fixed"),
+    [
+        (("n_steps=7",), 3, ()),  # a base rollout of 21 steps, below the task search's: not a choice
+        (("n_steps=7",), 3, ("batch_size",)),  # nor with the base's minibatch (64) fixed: rollouts of 64 * k
+        (("batch_size=100",), 3, ("batch_size",)),  # a fixed minibatch that is no power of two: n_steps 100 * 2**k
+        (("n_steps=32", "batch_size=256"), 8, ("batch_size",)),  # RL Zoo's CartPole minibatch: no 8 x 8 rollout
+    ],
+)
+@pytest.mark.parametrize("algo", ["ppo", "trpo"])
+def test_minibatches_divide_the_rollouts_whatever_the_base_and_n_envs(algo, overrides, n_envs, fixed):
+    run, space, samples = sampled(algo, "discrete", n_envs, overrides=overrides, fixed=fixed, n_samples=60)
+    env = make_env(run.env_id, n_envs=n_envs, seed=0)
+    base_n_steps, base_batch_size = run.hyperparameters["n_steps"], run.hyperparameters["batch_size"]
+    for recorded, arguments in samples:
+        hyperparameters = with_overrides(run.hyperparameters, arguments)
+        rollout, batch_size = hyperparameters["n_steps"] * n_envs, hyperparameters["batch_size"]
+        assert MIN_ROLLOUT <= rollout <= N_TIMESTEPS // 4, (rollout, recorded)
+        assert rollout % batch_size == 0, (rollout, batch_size)
+        assert batch_size <= rollout
+        if fixed:
+            assert batch_size == base_batch_size
+            assert "batch_size" not in recorded
+        ALGORITHMS[algo](run.policy, env, seed=0, device="cpu", **hyperparameters)
+    env.close()
+    n_steps = space.dimension("n_steps")
+    if base_n_steps == 7:  # not widened to the base; trial 0 trains it, its parameter is the nearest choice
+        assert 7 not in n_steps.choices
+        assert space.parameters(space.base_values())["n_steps"] == min(n_steps.choices)
+
+
+def test_a_fixed_minibatch_no_rollout_can_hold_is_refused_in_one_line(tmp_path, capsys):
+    # 128 steps per trial: rollouts of 64 steps only, and 64 is no multiple of a fixed batch_size of 48
+    argv = [*(item if item != "batch_size=32" else "batch_size=48" for item in TINY), "--fixed", "batch_size"]
+    assert main([*argv, "--output", str(tmp_path / "out")]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("sb3-trust tune: error: --fixed batch_size: no rollout")
+    assert "batch_size 48" in lines[0]
+    assert not (tmp_path / "out").exists()
+    # the same minibatch where a rollout can hold it (96 steps with 3 envs of 32) is searched, not refused
+    space = search_space("ppo", {"n_steps": 64, "batch_size": 48}, n_envs=3, n_timesteps=100_000, fixed=["batch_size"])
+    assert space.dimension("n_steps").choices == (32, 64, 128, 256, 512, 1024, 2048)
 
 
 def test_a_shipped_config_is_trial_0_exactly_even_where_the_space_cannot_hold_it():

@@ -48,6 +48,8 @@ SEARCH_MODES: tuple[SearchMode, ...] = ("task", "spec", "narrow")
 NARROW_FRACTION = 0.25
 ONE_MINUS_PREFIX = "one_minus_"
 SCHEDULE_DIMENSION = "learning_rate_schedule"
+# the task search's rollout and minibatch: never widened beyond their choices' range (see search_space)
+ROLLOUT_DIMENSIONS = ("n_steps", "batch_size")
 # task search: rollouts (n_steps * n_envs) between these, and at most a quarter of a trial's steps
 MIN_ROLLOUT, MAX_ROLLOUT, MIN_UPDATES = 64, 8192, 4
 # A2C takes one gradient step per rollout: its rollouts are short (A3C's 5 steps up to RL Zoo's 2048)
@@ -362,12 +364,24 @@ class SearchSpace:
                 continue
             value = values[dimension.name]
             if dimension.kind == "categorical" and value not in dimension.choices:
-                value = dimension.choices[0]  # a base no choice holds: trial 0 still trains the base itself
+                value = _nearest_choice(dimension.choices, value)  # trial 0 still trains the base itself
             parameters[dimension.parameter] = dimension.to_parameter(value)
         return parameters
 
     def describe(self) -> list[str]:
         return [dimension.describe() for dimension in self.dimensions]
+
+
+def _nearest_choice(choices: Sequence[Any], value: Any) -> Any:
+    """The choice nearest to a base value no choice holds: on a log scale among positive numbers (an ``n_steps``
+    of 7 -> 32), else the first."""
+    if _positive_number(value) and all(_positive_number(choice) for choice in choices):
+        return min(choices, key=lambda choice: abs(math.log(choice / value)))
+    return choices[0]
+
+
+def _positive_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and value > 0
 
 
 def _schedule_kind(learning_rate: Any) -> str:
@@ -492,16 +506,33 @@ class SpaceContext:
     """Whether the action space is a Box (gSDE and ``log_std_init`` apply)."""
     n_timesteps: int | None = None
     """Steps of a trial (per seed): rollouts are at most a quarter of it."""
+    batch_size: int | None = None
+    """A minibatch that is not searched (``--fixed batch_size``): every rollout is a multiple of it."""
     separate_networks: bool = True
     """Whether ``net_arch`` is the actor's and the critic's (PPO, TRPO) or a shared trunk (A2C)."""
 
 
 def rollout_n_steps(context: SpaceContext) -> tuple[int, ...]:
     """Powers of two ``n_steps`` whose rollouts (``n_steps * n_envs``) lie in 64..8192 steps and fit four times
-    into a trial."""
+    into a trial; with a fixed minibatch (:attr:`SpaceContext.batch_size`), its smallest multiple ``q`` such that
+    ``q * n_envs`` is a multiple of the minibatch, times powers of two, so that the minibatch divides every rollout
+    and fits in it.
+
+    :raises ValueError: if no rollout in range is a multiple of the fixed minibatch
+    """
     top = MAX_ROLLOUT if context.n_timesteps is None else min(MAX_ROLLOUT, context.n_timesteps // MIN_UPDATES)
-    choices = [2**k for k in range(14) if MIN_ROLLOUT <= 2**k * context.n_envs <= max(top, MIN_ROLLOUT)]
-    return tuple(choices) or (max(1, MIN_ROLLOUT // context.n_envs),)
+    top = max(top, MIN_ROLLOUT)
+    batch_size = context.batch_size
+    step = 1 if batch_size is None else batch_size // math.gcd(batch_size, context.n_envs)
+    choices = tuple(step * 2**k for k in range(14) if MIN_ROLLOUT <= step * 2**k * context.n_envs <= top)
+    if batch_size is None:
+        return choices or (max(1, MIN_ROLLOUT // context.n_envs),)
+    if not choices:
+        raise ValueError(
+            f"--fixed batch_size: no rollout (n_steps * n_envs, n_envs={context.n_envs}) of {MIN_ROLLOUT}..{top} "
+            f"steps is a multiple of batch_size {batch_size}; fix n_steps too, or give a batch_size dividing one"
+        )
+    return choices
 
 
 def _rollout_batch_sizes(context: SpaceContext, n_steps: Sequence[int]) -> tuple[int, ...]:
@@ -705,11 +736,14 @@ def search_space(
         that cannot be searched
     """
     context = SpaceContext(n_envs=n_envs, box_actions=box_actions, n_timesteps=n_timesteps)
-    template = dimensions_of(algo, mode, context)
-    names = [dimension.name for dimension in template]
+    names = [dimension.name for dimension in dimensions_of(algo, mode, context)]
     unknown = [name for name in fixed if name not in names]
     if unknown:
         raise ValueError(f"{algo}'s {mode} search has no dimension {unknown[0]!r}; its dimensions: {', '.join(names)}")
+    if mode == "task" and "batch_size" in fixed and "n_steps" not in fixed:
+        # the base's minibatch, kept: the searched rollouts are multiples of it
+        context = replace(context, batch_size=int(_argument(algo, base, "batch_size")))
+    template = dimensions_of(algo, mode, context)
     defaults = policy_defaults(algo, policy) if mode == "task" else {}
     policy_kwargs = {**defaults, **(base.get("policy_kwargs") or {})}
     dimensions = []
@@ -721,12 +755,8 @@ def search_space(
             continue
         if dimension.target == "policy":
             value = policy_kwargs.get(dimension.name)
-        elif dimension.name in base:
-            value = base[dimension.name]
-        elif (found := constructor_default(algo, dimension.name)) is not _NO_DEFAULT:
-            value = found  # an argument the base leaves at the algorithm's default (A3C's use_rms_prop)
         else:
-            raise ValueError(f"{algo} has no argument {dimension.name!r} to search")
+            value = _argument(algo, base, dimension.name)
         if isinstance(value, LinearSchedule) and mode == "task":
             value = float(value.start)
         if dimension.name == "batch_size" and mode != "task":
@@ -736,9 +766,37 @@ def search_space(
         if condition is not None and not _same(_base_value(base, policy_kwargs, condition[0]), condition[1]):
             dimensions.append(dimension)  # conditional on a choice the base does not make: nothing to widen
             continue
+        if mode == "task" and dimension.name in ROLLOUT_DIMENSIONS and not _rollout_allows(dimension, value, context):
+            # the constraints come first: trial 0 still trains the base's own value, the sampler records the nearest
+            dimensions.append(dimension)
+            continue
         dimensions.append(dimension.around(value, mode=mode))
     space = SearchSpace(algo, tuple(dimensions), mode=mode, n_envs=n_envs, base=dict(base), policy_defaults=defaults)
     return space
+
+
+def _argument(algo: str, base: Mapping[str, Any], name: str) -> Any:
+    """The base's value of the constructor argument ``name``, or the algorithm's default where the base leaves it
+    out (A3C's ``use_rms_prop``).
+
+    :raises ValueError: if ``algo`` has no such argument
+    """
+    if name in base:
+        return base[name]
+    if (found := constructor_default(algo, name)) is not _NO_DEFAULT:
+        return found
+    raise ValueError(f"{algo} has no argument {name!r} to search")
+
+
+def _rollout_allows(dimension: Dimension, value: Any, context: SpaceContext) -> bool:
+    """Whether the task search may widen its ``n_steps`` or ``batch_size`` choices to the base's ``value``: only
+    inside the range of its own choices (the rollouts' bounds), and for ``n_steps`` with a fixed minibatch, only
+    to a rollout that is a multiple of it."""
+    if isinstance(value, bool) or not isinstance(value, int) or not dimension.choices:
+        return False
+    if not min(dimension.choices) <= value <= max(dimension.choices):
+        return False
+    return dimension.name != "n_steps" or context.batch_size is None or value * context.n_envs % context.batch_size == 0
 
 
 def _base_value(base: Mapping[str, Any], policy_kwargs: Mapping[str, Any], name: str) -> Any:
