@@ -18,6 +18,7 @@ from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
 from sb3_trust.config import RunConfig, to_zoo_entry, zoo_yaml
+from sb3_trust.presets import preset_kwargs
 from sb3_trust.training import ALGORITHMS, make_env, resolve_run_config
 from sb3_trust.tuning.cli import main
 from sb3_trust.tuning.objective import with_overrides
@@ -187,6 +188,34 @@ def test_a_fixed_minibatch_no_rollout_can_hold_is_refused_in_one_line(tmp_path, 
     # the same minibatch where a rollout can hold it (96 steps with 3 envs of 32) is searched, not refused
     space = search_space("ppo", {"n_steps": 64, "batch_size": 48}, n_envs=3, n_timesteps=100_000, fixed=["batch_size"])
     assert space.dimension("n_steps").choices == (32, 64, 128, 256, 512, 1024, 2048)
+
+
+SEPARATE_256 = {"pi": [256, 256], "vf": [256, 256]}
+
+
+@pytest.mark.parametrize(
+    ("algo", "net_arch", "label", "argument"),
+    [
+        # PPO and TRPO build a list as separate networks of those layers: the choice 256-256 itself, not a second one
+        ("ppo", [256, 256], "256-256", SEPARATE_256),
+        ("trpo", SEPARATE_256, "256-256", SEPARATE_256),
+        ("ppo", [32, 32], "32-32", {"pi": [32, 32], "vf": [32, 32]}),  # a new choice, in the choices' form
+        ("ppo", {"pi": [64], "vf": [256]}, "pi:64,vf:256", {"pi": [64], "vf": [256]}),
+        # A2C's list is a shared trunk, its dict separate networks: another network than the choice 256-256
+        ("a2c", [256, 256], "256-256", [256, 256]),
+        ("a2c", SEPARATE_256, "pi:256-256,vf:256-256", SEPARATE_256),
+    ],
+)
+def test_net_arch_labels_stay_unique_when_widened_to_the_base(algo, net_arch, label, argument):
+    base = {**preset_kwargs(algo, "default"), "policy_kwargs": {"net_arch": net_arch}}
+    space = search_space(algo, base, n_timesteps=100_000)
+    dimension = space.dimension("net_arch")
+    assert len(set(dimension.choices)) == len(dimension.choices), dimension.choices
+    assert space.base_values()["net_arch"] == label
+    # through Optuna: the base's label is a choice and gives its network back
+    study = optuna.create_study()
+    study.enqueue_trial(space.parameters(space.base_values()))
+    assert space.suggest(study.ask())["policy_kwargs"]["net_arch"] == argument
 
 
 def test_a_shipped_config_is_trial_0_exactly_even_where_the_space_cannot_hold_it():

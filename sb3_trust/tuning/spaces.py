@@ -86,6 +86,9 @@ class Dimension:
     target: Target = "argument"
     when: tuple[str, Any] | None = None
     """Searched only when the dimension named first has the value second (``sde_sample_freq`` with gSDE)."""
+    canonical: Callable[[Any], Any] | None = None
+    """Labelled choices: the form of the choices' values that an argument takes before it is compared with them
+    (:func:`separate_net_arch`: a list ``net_arch`` of PPO is the ``dict(pi=..., vf=...)`` SB3 builds from it)."""
 
     @property
     def parameter(self) -> str:
@@ -130,6 +133,8 @@ class Dimension:
         """The inverse of :meth:`argument`: the choice that stands for ``argument`` (``None`` if none does)."""
         if not self.labelled:
             return argument
+        if self.canonical is not None:
+            argument = self.canonical(argument)
         for choice, value in zip(self.choices, self.values, strict=True):
             if _same(value, argument):
                 return choice
@@ -179,7 +184,11 @@ class Dimension:
         """
         if self.kind == "categorical":
             if self.labelled:
-                return self if self.label(value) is not None else self._with_choice(_label_of(self.name, value), value)
+                if self.label(value) is not None:
+                    return self
+                if self.canonical is not None:
+                    value = self.canonical(value)
+                return self._with_choice(_label_of(self.name, value, taken=self.choices), value)
             if value in self.choices:
                 choices = list(self.choices)
             elif isinstance(value, bool | int | float | str) and value is not None:
@@ -247,13 +256,32 @@ def _plain(value: Any) -> Any:
     return value if value is None or isinstance(value, bool | int | float | str) else str(value)
 
 
-def _label_of(name: str, value: Any) -> str:
-    """A label for a base value that is not among a labelled dimension's choices."""
+def _label_of(name: str, value: Any, *, taken: Sequence[Any] = ()) -> str:
+    """A label for a base value that is not among a labelled dimension's choices, none of ``taken`` (a shared
+    trunk's ``256-256`` and A2C's ``dict(pi=[256, 256], vf=[256, 256])`` are different networks)."""
     if name == "net_arch":
-        return net_arch_label(value)
-    if isinstance(value, type):
-        return value.__name__.lower()
-    return str(value)
+        label = net_arch_label(value)
+        if label in taken and isinstance(value, Mapping):
+            label = f"pi:{net_arch_label(value.get('pi', []))},vf:{net_arch_label(value.get('vf', []))}"
+    elif isinstance(value, type):
+        label = value.__name__.lower()
+    else:
+        label = str(value)
+    unique, number = label, 1
+    while unique in taken:
+        number += 1
+        unique = f"{label}#{number}"
+    return unique
+
+
+def separate_net_arch(net_arch: Any) -> Any:
+    """``net_arch`` of a policy with separate actor and critic networks (PPO, TRPO) as ``dict(pi=..., vf=...)``:
+    a list gives each network those layers, as SB3's ``ActorCriticPolicy`` builds it."""
+    if isinstance(net_arch, Mapping):
+        return {"pi": list(net_arch.get("pi", [])), "vf": list(net_arch.get("vf", []))}
+    if isinstance(net_arch, Sequence) and not isinstance(net_arch, str):
+        return {"pi": list(net_arch), "vf": list(net_arch)}
+    return net_arch
 
 
 def net_arch_label(net_arch: Any) -> str:
@@ -544,8 +572,9 @@ def _network(context: SpaceContext) -> tuple[Dimension, Dimension]:
         widths = [int(width) for width in label.split("-")]
         return {"pi": widths, "vf": list(widths)} if context.separate_networks else widths
 
+    net_arch = _choice("net_arch", NET_ARCHS, values=[arch(label) for label in NET_ARCHS], target="policy")
     return (
-        _choice("net_arch", NET_ARCHS, values=[arch(label) for label in NET_ARCHS], target="policy"),
+        replace(net_arch, canonical=separate_net_arch) if context.separate_networks else net_arch,
         _choice("activation_fn", ("tanh", "relu"), values=(nn.Tanh, nn.ReLU), target="policy"),
     )
 
@@ -828,5 +857,6 @@ __all__ = [
     "policy_defaults",
     "ppo_task_space",
     "search_space",
+    "separate_net_arch",
     "trpo_task_space",
 ]
