@@ -282,3 +282,32 @@ def test_the_python_entry_tunes_and_documents_every_setting(tmp_path):
     assert result.n_complete == 2
     assert result.best_yml == tmp_path / "best.yml"
     assert result.best_yml.is_file()
+
+
+def test_a_fixed_learning_rate_keeps_its_schedule_and_exports_unchanged(tmp_path):
+    # RL Zoo's kind of base: a linear schedule from 3e-4. Fixing the learning rate fixes its schedule too: no
+    # learning_rate_schedule dimension is left to sample (it would change nothing), and best.yml keeps lin_0.0003
+    argv = [*TINY, "learning_rate=lin_3e-4", "--fixed", "learning_rate", "--n-trials", "3"]
+    assert main([*argv, "--output", str(tmp_path)]) == 0
+    best = yaml.safe_load((tmp_path / "best.yml").read_text())["CartPole-v1"]
+    assert best["learning_rate"] == "lin_0.0003"
+    study = optuna.load_study(
+        study_name="ppo-CartPole-v1-default-task",
+        storage=optuna.storages.JournalStorage(
+            optuna.storages.journal.JournalFileBackend(str(tmp_path / "study.journal"))
+        ),
+    )
+    assert not [
+        line for line in study.user_attrs["search_space"] if line.startswith(("learning_rate", SCHEDULE_DIMENSION))
+    ]
+    assert all(SCHEDULE_DIMENSION not in trial.params for trial in study.trials)
+
+
+def test_a_fixed_schedule_is_the_bases_kind_for_every_sampled_learning_rate():
+    _, space, samples = sampled(
+        "ppo", "discrete", 1, overrides=("learning_rate=lin_3e-4",), fixed=(SCHEDULE_DIMENSION,)
+    )
+    assert SCHEDULE_DIMENSION not in space.names
+    for recorded, arguments in samples:
+        assert isinstance(arguments["learning_rate"], LinearSchedule)
+        assert arguments["learning_rate"].start == recorded["learning_rate"]

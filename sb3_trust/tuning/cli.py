@@ -76,7 +76,8 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         default=[],
         metavar="NAME",
-        help="dimensions of the search not to search (the preset's, config's or -p value is kept), e.g. n_steps",
+        help="dimensions of the search not to search (the preset's, config's or -p value is kept), e.g. n_steps; "
+        "with batch_size, the searched rollouts are multiples of it; learning_rate keeps its schedule too",
     )
     parser.add_argument(
         "--config", type=non_empty, metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)"

@@ -20,12 +20,15 @@ plots, the summary table) are built from those.
 
 Constraints hold by construction, so that no trial is spent on arguments the algorithm rejects: a minibatch is
 the largest divisor of the rollout (``n_steps * n_envs``) not above the sampled ``batch_size``, so it divides the
-rollout and fits in it; gSDE, ``sde_sample_freq`` and ``log_std_init`` exist only for Box action spaces; rollouts
-are at most a quarter of a trial's steps, so that every trial makes at least four updates.
+rollout and fits in it (with ``--fixed batch_size``, the searched rollouts are multiples of the base's minibatch
+instead); gSDE, ``sde_sample_freq`` and ``log_std_init`` exist only for Box action spaces; rollouts are at most a
+quarter of a trial's steps, so that every trial makes at least four updates.
 
 A space is made around a *base* (the preset, possibly with a config file and overrides on top): every range is
-widened to contain the base's value, so the base is always a valid trial (it is enqueued as trial 0, and trains
-exactly the base's hyperparameters, see :meth:`SearchSpace.base_values`).
+widened to contain the base's value, except the task search's ``n_steps`` and ``batch_size``, which keep their
+constraints (a base rollout outside them is not a choice). The base is trial 0 all the same: it is enqueued with
+the nearest point of the space and trains exactly the base's hyperparameters (see :meth:`SearchSpace.base_values`).
+A fixed ``learning_rate`` fixes its schedule too; a schedule that is not searched is the base's kind.
 """
 
 from __future__ import annotations
@@ -344,7 +347,10 @@ class SearchSpace:
                 continue
             value = dimension.argument(values[dimension.name])
             (policy_kwargs if dimension.target == "policy" else arguments)[dimension.name] = value
-        if values.get(SCHEDULE_DIMENSION) == "linear" and isinstance(arguments.get("learning_rate"), float):
+        # a schedule that is not searched (--fixed learning_rate_schedule; TRPO's critic) is the base's kind
+        searched = SCHEDULE_DIMENSION in self.names
+        kind = values.get(SCHEDULE_DIMENSION) if searched else _schedule_kind(self.base.get("learning_rate"))
+        if kind == "linear" and isinstance(arguments.get("learning_rate"), float):
             arguments["learning_rate"] = linear_schedule(arguments["learning_rate"])
         if self.mode == "task" and "batch_size" in arguments:
             n_steps = int(arguments.get("n_steps", self.base.get("n_steps", 0)))
@@ -780,7 +786,8 @@ def search_space(
         if dimension.name in fixed:
             continue
         if dimension.name == SCHEDULE_DIMENSION:
-            dimensions.append(dimension)
+            if "learning_rate" not in fixed:  # a fixed learning rate keeps its schedule too: the base's, exactly
+                dimensions.append(dimension)
             continue
         if dimension.target == "policy":
             value = policy_kwargs.get(dimension.name)
