@@ -311,3 +311,62 @@ def test_a_fixed_schedule_is_the_bases_kind_for_every_sampled_learning_rate():
     for recorded, arguments in samples:
         assert isinstance(arguments["learning_rate"], LinearSchedule)
         assert arguments["learning_rate"].start == recorded["learning_rate"]
+
+
+def _comparable(value):
+    """``value`` with schedules as (start, end, end_fraction), so that two dicts of arguments compare by value."""
+    if isinstance(value, LinearSchedule):
+        return ("lin", value.start, value.end, value.end_fraction)
+    if isinstance(value, dict):
+        return {key: _comparable(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_comparable(item) for item in value]
+    return value
+
+
+def test_best_yml_of_a_study_trains_the_trials_constructor_arguments_exactly(tmp_path, monkeypatch):
+    from rich.console import Console
+
+    from sb3_trust import cli, training
+    from sb3_trust.tuning import TuneSettings, objective, tune
+
+    built = []  # the hyperparameters of every model built by a trial or by sb3-trust train, in order
+    build_model = training.build_model
+
+    def recording_build_model(run, **kwargs):
+        built.append(run.hyperparameters)
+        return build_model(run, **kwargs)
+
+    monkeypatch.setattr(objective, "build_model", recording_build_model)
+    monkeypatch.setattr(training, "build_model", recording_build_model)
+    train_and_evaluate = objective.Objective.train_and_evaluate
+
+    def scored_by_number(self, trial, hyperparameters, seeds):  # trained as usual; the last trial is the best
+        train_and_evaluate(self, trial, hyperparameters, seeds)
+        return float(trial.number)
+
+    monkeypatch.setattr(objective.Objective, "train_and_evaluate", scored_by_number)
+    policy_kwargs = "policy_kwargs=dict(net_arch=[8], normalize_observations=True, normalize_rewards=True)"
+    settings = TuneSettings(
+        algo="ppo", env_ids=("CartPole-v1",), n_trials=2, n_timesteps=128, n_evaluations=2, n_eval_episodes=1,
+        overrides=("n_steps=64", "batch_size=32", "learning_rate=lin_3e-4", policy_kwargs),
+        # trial 1: a linear schedule from another rate, a network of the search, normalization on (the base's)
+        enqueue=("learning_rate=1e-3,learning_rate_schedule=linear,net_arch=64-64,activation_fn=relu",),
+        output=str(tmp_path / "tune"), progress_bar=False, device="cpu",
+    )  # fmt: skip
+    with open(os.devnull, "w") as devnull:
+        result = tune(settings, console=Console(file=devnull))
+    assert result.study.best_trial.number == 1
+    trial = built[-1]  # the best trial's constructor arguments (one seed)
+    assert _comparable(trial["learning_rate"]) == ("lin", 1e-3, 0.0, 1.0)
+    assert trial["policy_kwargs"]["net_arch"] == {"pi": [64, 64], "vf": [64, 64]}
+    assert trial["policy_kwargs"]["activation_fn"] is nn.ReLU
+    assert trial["policy_kwargs"]["normalize_observations"] is trial["policy_kwargs"]["normalize_rewards"] is True
+    built.clear()
+    argv = [
+        "train", "--algo", "ppo", "--env", "CartPole-v1", "--config", str(result.best_yml), "--n-timesteps", "64",
+        "--seed", "0", "--n-eval-episodes", "1", "--no-progress-bar", "--output", str(tmp_path / "train"),
+    ]  # fmt: skip
+    assert cli.main(argv) == 0
+    (trained,) = built
+    assert _comparable(trained) == _comparable(trial)
