@@ -8,7 +8,7 @@ takes every argument of ``python -m rl_zoo3.train`` (``-n``, ``--seed``, ``-f``,
 - ``trust_trpo``, ``trust_ppo`` and ``trust_a2c`` to rl_zoo3's ``ALGOS`` (sb3-trust's TRPO, PPO and A2C). The zoo's
   own ``trpo``, ``ppo`` and ``a2c`` (sb3-contrib's and SB3's) stay as they are, so the reference and sb3-trust can
   be run side by side by the same command, into separate ``logs/<algo>/`` folders;
-- their tuning samplers to ``HYPERPARAMS_SAMPLER`` (the same search spaces as ``sb3-trust tune``, from
+- their tuning samplers to ``HYPERPARAMS_SAMPLER`` (the task search of ``sb3-trust tune``, its default, from
   :mod:`sb3_trust.tuning.spaces`, so every sampled name is a constructor argument) and the matching
   ``HYPERPARAMS_CONVERTER`` entries (``--trial-id`` reads a trial's parameters back).
 
@@ -45,7 +45,7 @@ from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_trust.config import BadInput, RunConfig, load_zoo_file, parse_entry, select_entry, to_zoo_entry, zoo_yaml
 from sb3_trust.training import DEFAULT_N_TIMESTEPS, algorithm_class, check_env_id, default_policy
-from sb3_trust.tuning.spaces import FULL_SPACES, SearchSpace
+from sb3_trust.tuning.spaces import TASK_SPACES, SearchSpace, SpaceContext
 
 PROG = "python -m sb3_trust.zoo"
 # rl_zoo3's names of sb3-trust's algorithms -> sb3-trust's own
@@ -58,25 +58,44 @@ Sampler = Callable[[optuna.Trial, int, int, dict[str, Any]], dict[str, Any]]
 Converter = Callable[[dict[str, Any]], dict[str, Any]]
 
 
+def zoo_space(algo: str, *, n_envs: int = 1, box_actions: bool = True) -> SearchSpace:
+    """``algo``'s task search (``sb3-trust tune --search task``) for rl_zoo3's tuner: rollouts of ``n_steps *
+    n_envs`` steps, gSDE only for Box actions. rl_zoo3 tells a sampler neither the trial's steps nor its config, so
+    rollouts go up to 8192 steps and the space is made around no base."""
+    context = SpaceContext(n_envs=n_envs, box_actions=box_actions)
+    return SearchSpace(algo, TASK_SPACES[algo](context), mode="task", n_envs=n_envs)
+
+
 def sample_hyperparameters(
     algo: str, trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict[str, Any]
 ) -> dict[str, Any]:
-    """rl_zoo3's sampler signature over sb3-trust's full search space of ``algo`` (constructor argument names).
+    """rl_zoo3's sampler signature over sb3-trust's task search of ``algo`` (:func:`zoo_space`): constructor
+    arguments, the network, activation and normalization under ``policy_kwargs``; the values by argument name are
+    the trial's user attributes.
 
-    :param n_actions: unused (rl_zoo3 passes it for the off-policy algorithms' action noise)
-    :param n_envs: unused: the space's minibatch sizes (32 to 128) fit every rollout of the zoo configs
+    :param n_actions: the size of a Box action space, 0 for other spaces (rl_zoo3 sets it for action noise): gSDE
+        and ``log_std_init`` are searched only for Box actions
+    :param n_envs: environments of a trial: a minibatch divides the rollout of ``n_steps * n_envs`` steps
     :param additional_args: unused (rl_zoo3's HER settings)
     """
-    return SearchSpace(algo, FULL_SPACES[algo]).suggest(trial)
+    return zoo_space(algo, n_envs=n_envs, box_actions=n_actions > 0).suggest(trial)
 
 
 def convert_parameters(algo: str, parameters: Mapping[str, Any]) -> dict[str, Any]:
-    """A trial's Optuna parameters as constructor arguments (``one_minus_gamma`` -> ``gamma``)."""
-    return {
+    """A trial's Optuna parameters as the sampler's constructor arguments (``one_minus_gamma`` -> ``gamma``, the
+    network's label -> ``policy_kwargs``; ``--trial-id`` reads a trial back through it).
+
+    rl_zoo3 passes no ``n_envs`` here, so the minibatch is fitted to ``n_steps`` alone: the trial's own with one
+    environment; with several, a divisor of ``n_steps`` (it divides the rollout too) that may be smaller than the
+    minibatch the trial fitted to ``n_steps * n_envs``.
+    """
+    space = zoo_space(algo)
+    values = {
         dimension.name: dimension.from_parameter(parameters[dimension.parameter])
-        for dimension in FULL_SPACES[algo]
+        for dimension in space.dimensions
         if dimension.parameter in parameters
     }
+    return space.arguments(values)
 
 
 def register() -> None:
@@ -195,6 +214,7 @@ __all__ = [
     "sample_hyperparameters",
     "translate_entry",
     "zoo_argv",
+    "zoo_space",
 ]
 
 

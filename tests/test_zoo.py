@@ -12,6 +12,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import optuna
 import pytest
@@ -19,9 +20,11 @@ from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER
 from rl_zoo3.utils import ALGOS
 from sb3_contrib import TRPO as ContribTRPO
 from stable_baselines3 import PPO as SB3PPO
+from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_trust import A2C, PPO, TRPO
 from sb3_trust.config import BadInput, load_zoo_file, parse_policy_kwargs
+from sb3_trust.tuning.spaces import SpaceContext, dimensions_of
 from sb3_trust.zoo import ZOO_ALGOS, main, register, translate_entry, zoo_argv
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,18 +41,52 @@ def test_register_adds_trust_algorithms_beside_the_zoo_ones() -> None:
     assert set(ZOO_ALGOS) <= set(HYPERPARAMS_CONVERTER)
 
 
+def comparable(value: Any) -> Any:
+    """``value`` with schedules as (start, end, end_fraction): two dicts of arguments compare by value."""
+    if isinstance(value, LinearSchedule):
+        return ("lin", value.start, value.end, value.end_fraction)
+    if isinstance(value, dict):
+        return {key: comparable(item) for key, item in value.items()}
+    return value
+
+
 @pytest.mark.parametrize("zoo_name", list(ZOO_ALGOS))
 def test_samplers_give_constructor_arguments(zoo_name: str) -> None:
     register()
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
-    trial = study.ask()
-    sampled = HYPERPARAMS_SAMPLER[zoo_name](trial, 1, 1, {})
-    # every sampled name is an argument of the constructor (no one_minus_gamma, no batch_size_pow)
-    assert set(sampled) <= set(inspect.signature(ALGOS[zoo_name]).parameters)
-    assert 0.95 <= sampled["gamma"] <= 0.999
-    # --trial-id reads a trial back through the converter: Optuna's one_minus_gamma becomes gamma again
-    converted = HYPERPARAMS_CONVERTER[zoo_name](trial.params)
-    assert converted == pytest.approx(sampled)
+    for _ in range(10):
+        trial = study.ask()
+        sampled = HYPERPARAMS_SAMPLER[zoo_name](trial, 1, 1, {})
+        # every sampled name is an argument of the constructor (no one_minus_gamma, no batch_size_pow)
+        assert set(sampled) <= set(inspect.signature(ALGOS[zoo_name]).parameters)
+        assert 0.8 <= sampled["gamma"] <= 0.9999  # the task search's range
+        # --trial-id reads a trial back through the converter: one_minus_gamma becomes gamma again, a network's
+        # label its net_arch, learning_rate_schedule a schedule
+        converted = HYPERPARAMS_CONVERTER[zoo_name](trial.params)
+        assert comparable(converted) == comparable(sampled)
+
+
+@pytest.mark.parametrize("n_actions", [0, 2])  # rl_zoo3: 0 for Discrete actions, the size of a Box
+@pytest.mark.parametrize("zoo_name", list(ZOO_ALGOS))
+def test_samplers_search_the_task_space(zoo_name: str, n_actions: int) -> None:
+    register()
+    algo, n_envs = ZOO_ALGOS[zoo_name], 8
+    task = dimensions_of(algo, "task", SpaceContext(n_envs=n_envs, box_actions=n_actions > 0))
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    searched: set[str] = set()
+    for _ in range(30):
+        trial = study.ask()
+        sampled = HYPERPARAMS_SAMPLER[zoo_name](trial, n_actions, n_envs, {})
+        searched |= set(trial.params)
+        for dimension in task:  # each parameter is drawn from its task-space dimension
+            if dimension.parameter in trial.params:
+                assert dimension.contains(dimension.from_parameter(trial.params[dimension.parameter]))
+        if "batch_size" in sampled:  # fitted to the rollout of n_envs environments
+            assert sampled["n_steps"] * n_envs % sampled["batch_size"] == 0
+        assert not (n_actions == 0 and sampled.get("use_sde"))
+    # the trials' parameters are the task space's dimensions (gSDE's only for Box actions), not the spec's
+    assert searched == {dimension.parameter for dimension in task}
+    assert ("use_sde" in searched) is (n_actions > 0)
 
 
 def test_translate_normalize_to_in_model_normalization() -> None:

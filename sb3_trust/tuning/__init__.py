@@ -15,11 +15,10 @@ In Python, :func:`tune` with :class:`TuneSettings` is ``sb3-trust tune``::
 """
 
 from sb3_trust.tuning.cli import add_tune_arguments, run_tune
-from sb3_trust.tuning.spaces import FULL_SPACES, SPEC_SPACES, TASK_SPACES, SearchSpace, SpaceContext, search_space
+from sb3_trust.tuning.spaces import SPEC_SPACES, TASK_SPACES, SearchSpace, SpaceContext, search_space
 from sb3_trust.tuning.tuner import TuneResult, TuneSettings, tune
 
 __all__ = [
-    "FULL_SPACES",
     "SPEC_SPACES",
     "TASK_SPACES",
     "SearchSpace",

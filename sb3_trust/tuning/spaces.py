@@ -525,7 +525,6 @@ SPEC_SPACES: Mapping[str, tuple[Dimension, ...]] = {
     ),
     "a3c": a3c_dimensions(),
 }
-FULL_SPACES = SPEC_SPACES  # the name before --search task existed (sb3_trust.zoo's samplers use it)
 
 
 # --- the task search (--search task) ------------------------------------------------------------------------
@@ -848,7 +847,6 @@ def describe_modes(algo: str, context: SpaceContext | None = None) -> dict[str, 
 
 
 __all__ = [
-    "FULL_SPACES",
     "SEARCH_MODES",
     "SPEC_SPACES",
     "TASK_SPACES",
