@@ -18,6 +18,7 @@ from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
 from sb3_trust.config import RunConfig, to_zoo_entry, zoo_yaml
+from sb3_trust.presets import preset_kwargs
 from sb3_trust.training import ALGORITHMS, make_env, resolve_run_config
 from sb3_trust.tuning.cli import main
 from sb3_trust.tuning.objective import with_overrides
@@ -25,6 +26,7 @@ from sb3_trust.tuning.spaces import (
     MAX_ROLLOUT,
     MIN_ROLLOUT,
     SCHEDULE_DIMENSION,
+    SearchSpace,
     SpaceContext,
     fit_batch_size,
     net_arch_label,
@@ -37,15 +39,25 @@ N_TIMESTEPS = 20_000  # rollouts of at most 20_000 / 4 = 5_000 steps
 N_SAMPLES = 40
 
 
-def sampled(algo: str, actions: str, n_envs: int) -> tuple[RunConfig, object, list[tuple[dict, dict]]]:
-    """The base run, its task space, and N_SAMPLES (recorded values, constructor arguments) pairs."""
-    run = resolve_run_config(algo=algo, env_id=ENVS[actions], preset="default", n_timesteps=N_TIMESTEPS, n_envs=n_envs)
+def sampled(
+    algo: str,
+    actions: str,
+    n_envs: int,
+    *,
+    overrides: tuple[str, ...] = (),
+    fixed: tuple[str, ...] = (),
+    n_samples: int = N_SAMPLES,
+) -> tuple[RunConfig, SearchSpace, list[tuple[dict, dict]]]:
+    """The base run, its task space, and ``n_samples`` (recorded values, constructor arguments) pairs."""
+    run = resolve_run_config(
+        algo=algo, env_id=ENVS[actions], preset="default", n_timesteps=N_TIMESTEPS, n_envs=n_envs, overrides=overrides
+    )
     space = search_space(
-        algo, run.hyperparameters, n_envs=n_envs, box_actions=actions == "box", n_timesteps=N_TIMESTEPS
+        algo, run.hyperparameters, n_envs=n_envs, box_actions=actions == "box", n_timesteps=N_TIMESTEPS, fixed=fixed
     )
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     samples = []
-    for _ in range(N_SAMPLES):
+    for _ in range(n_samples):
         trial = study.ask()
         arguments = space.suggest(trial)
         study.tell(trial, 0.0)
@@ -62,10 +74,9 @@ def test_every_sampled_trial_constructs_and_keeps_the_constraints(algo, actions,
     for recorded, arguments in samples:
         hyperparameters = with_overrides(run.hyperparameters, arguments)
         rollout = hyperparameters["n_steps"] * n_envs
-        if algo != "a2c":  # PPO and TRPO: rollouts of 64..8192 steps that fit four times into the trial, or the
-            # base's own (the preset's 2048 steps: 6144 with 3 envs), to which the range is widened
-            base_rollout = hyperparameters["n_steps"] == run.hyperparameters["n_steps"]
-            assert MIN_ROLLOUT <= rollout <= min(MAX_ROLLOUT, N_TIMESTEPS // 4) or base_rollout
+        if algo != "a2c":  # PPO and TRPO: rollouts of 64..8192 steps that fit four times into the trial; the
+            # base's own (the preset's 2048 steps: 6144 with 3 envs) does not widen the range (trial 0 trains it)
+            assert MIN_ROLLOUT <= rollout <= min(MAX_ROLLOUT, N_TIMESTEPS // 4)
             batch_size = hyperparameters["batch_size"]
             assert rollout % batch_size == 0, (rollout, batch_size)
             assert batch_size <= rollout
@@ -134,6 +145,79 @@ def test_minibatches_and_rollouts_by_hand():
     assert net_arch_label({"pi": [64], "vf": [256]}) == "pi:64,vf:256"
 
 
+@pytest.mark.parametrize(
+    ("overrides", "n_envs", "fixed"),
+    [
+        (("n_steps=7",), 3, ()),  # a base rollout of 21 steps, below the task search's: not a choice
+        (("n_steps=7",), 3, ("batch_size",)),  # nor with the base's minibatch (64) fixed: rollouts of 64 * k
+        (("batch_size=100",), 3, ("batch_size",)),  # a fixed minibatch that is no power of two: n_steps 100 * 2**k
+        (("n_steps=32", "batch_size=256"), 8, ("batch_size",)),  # RL Zoo's CartPole minibatch: no 8 x 8 rollout
+    ],
+)
+@pytest.mark.parametrize("algo", ["ppo", "trpo"])
+def test_minibatches_divide_the_rollouts_whatever_the_base_and_n_envs(algo, overrides, n_envs, fixed):
+    run, space, samples = sampled(algo, "discrete", n_envs, overrides=overrides, fixed=fixed, n_samples=60)
+    env = make_env(run.env_id, n_envs=n_envs, seed=0)
+    base_n_steps, base_batch_size = run.hyperparameters["n_steps"], run.hyperparameters["batch_size"]
+    for recorded, arguments in samples:
+        hyperparameters = with_overrides(run.hyperparameters, arguments)
+        rollout, batch_size = hyperparameters["n_steps"] * n_envs, hyperparameters["batch_size"]
+        assert MIN_ROLLOUT <= rollout <= N_TIMESTEPS // 4, (rollout, recorded)
+        assert rollout % batch_size == 0, (rollout, batch_size)
+        assert batch_size <= rollout
+        if fixed:
+            assert batch_size == base_batch_size
+            assert "batch_size" not in recorded
+        ALGORITHMS[algo](run.policy, env, seed=0, device="cpu", **hyperparameters)
+    env.close()
+    n_steps = space.dimension("n_steps")
+    if base_n_steps == 7:  # not widened to the base; trial 0 trains it, its parameter is the nearest choice
+        assert 7 not in n_steps.choices
+        assert space.parameters(space.base_values())["n_steps"] == min(n_steps.choices)
+
+
+def test_a_fixed_minibatch_no_rollout_can_hold_is_refused_in_one_line(tmp_path, capsys):
+    # 128 steps per trial: rollouts of 64 steps only, and 64 is no multiple of a fixed batch_size of 48
+    argv = [*(item if item != "batch_size=32" else "batch_size=48" for item in TINY), "--fixed", "batch_size"]
+    assert main([*argv, "--output", str(tmp_path / "out")]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("sb3-trust tune: error: --fixed batch_size: no rollout")
+    assert "batch_size 48" in lines[0]
+    assert not (tmp_path / "out").exists()
+    # the same minibatch where a rollout can hold it (96 steps with 3 envs of 32) is searched, not refused
+    space = search_space("ppo", {"n_steps": 64, "batch_size": 48}, n_envs=3, n_timesteps=100_000, fixed=["batch_size"])
+    assert space.dimension("n_steps").choices == (32, 64, 128, 256, 512, 1024, 2048)
+
+
+SEPARATE_256 = {"pi": [256, 256], "vf": [256, 256]}
+
+
+@pytest.mark.parametrize(
+    ("algo", "net_arch", "label", "argument"),
+    [
+        # PPO and TRPO build a list as separate networks of those layers: the choice 256-256 itself, not a second one
+        ("ppo", [256, 256], "256-256", SEPARATE_256),
+        ("trpo", SEPARATE_256, "256-256", SEPARATE_256),
+        ("ppo", [32, 32], "32-32", {"pi": [32, 32], "vf": [32, 32]}),  # a new choice, in the choices' form
+        ("ppo", {"pi": [64], "vf": [256]}, "pi:64,vf:256", {"pi": [64], "vf": [256]}),
+        # A2C's list is a shared trunk, its dict separate networks: another network than the choice 256-256
+        ("a2c", [256, 256], "256-256", [256, 256]),
+        ("a2c", SEPARATE_256, "pi:256-256,vf:256-256", SEPARATE_256),
+    ],
+)
+def test_net_arch_labels_stay_unique_when_widened_to_the_base(algo, net_arch, label, argument):
+    base = {**preset_kwargs(algo, "default"), "policy_kwargs": {"net_arch": net_arch}}
+    space = search_space(algo, base, n_timesteps=100_000)
+    dimension = space.dimension("net_arch")
+    assert len(set(dimension.choices)) == len(dimension.choices), dimension.choices
+    assert space.base_values()["net_arch"] == label
+    # through Optuna: the base's label is a choice and gives its network back
+    study = optuna.create_study()
+    study.enqueue_trial(space.parameters(space.base_values()))
+    assert space.suggest(study.ask())["policy_kwargs"]["net_arch"] == argument
+
+
 def test_a_shipped_config_is_trial_0_exactly_even_where_the_space_cannot_hold_it():
     # RL Zoo's CartPole entry, shipped in zoo_configs/ppo.yml: clip_range lin_0.2, learning_rate lin_0.001,
     # 8 envs x 32 steps. The task space searches clip_range as a constant, so trial 0's parameters hold the nearest
@@ -198,3 +282,91 @@ def test_the_python_entry_tunes_and_documents_every_setting(tmp_path):
     assert result.n_complete == 2
     assert result.best_yml == tmp_path / "best.yml"
     assert result.best_yml.is_file()
+
+
+def test_a_fixed_learning_rate_keeps_its_schedule_and_exports_unchanged(tmp_path):
+    # RL Zoo's kind of base: a linear schedule from 3e-4. Fixing the learning rate fixes its schedule too: no
+    # learning_rate_schedule dimension is left to sample (it would change nothing), and best.yml keeps lin_0.0003
+    argv = [*TINY, "learning_rate=lin_3e-4", "--fixed", "learning_rate", "--n-trials", "3"]
+    assert main([*argv, "--output", str(tmp_path)]) == 0
+    best = yaml.safe_load((tmp_path / "best.yml").read_text())["CartPole-v1"]
+    assert best["learning_rate"] == "lin_0.0003"
+    study = optuna.load_study(
+        study_name="ppo-CartPole-v1-default-task",
+        storage=optuna.storages.JournalStorage(
+            optuna.storages.journal.JournalFileBackend(str(tmp_path / "study.journal"))
+        ),
+    )
+    assert not [
+        line for line in study.user_attrs["search_space"] if line.startswith(("learning_rate", SCHEDULE_DIMENSION))
+    ]
+    assert all(SCHEDULE_DIMENSION not in trial.params for trial in study.trials)
+
+
+def test_a_fixed_schedule_is_the_bases_kind_for_every_sampled_learning_rate():
+    _, space, samples = sampled(
+        "ppo", "discrete", 1, overrides=("learning_rate=lin_3e-4",), fixed=(SCHEDULE_DIMENSION,)
+    )
+    assert SCHEDULE_DIMENSION not in space.names
+    for recorded, arguments in samples:
+        assert isinstance(arguments["learning_rate"], LinearSchedule)
+        assert arguments["learning_rate"].start == recorded["learning_rate"]
+
+
+def _comparable(value):
+    """``value`` with schedules as (start, end, end_fraction), so that two dicts of arguments compare by value."""
+    if isinstance(value, LinearSchedule):
+        return ("lin", value.start, value.end, value.end_fraction)
+    if isinstance(value, dict):
+        return {key: _comparable(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_comparable(item) for item in value]
+    return value
+
+
+def test_best_yml_of_a_study_trains_the_trials_constructor_arguments_exactly(tmp_path, monkeypatch):
+    from rich.console import Console
+
+    from sb3_trust import cli, training
+    from sb3_trust.tuning import TuneSettings, objective, tune
+
+    built = []  # the hyperparameters of every model built by a trial or by sb3-trust train, in order
+    build_model = training.build_model
+
+    def recording_build_model(run, **kwargs):
+        built.append(run.hyperparameters)
+        return build_model(run, **kwargs)
+
+    monkeypatch.setattr(objective, "build_model", recording_build_model)
+    monkeypatch.setattr(training, "build_model", recording_build_model)
+    train_and_evaluate = objective.Objective.train_and_evaluate
+
+    def scored_by_number(self, trial, hyperparameters, seeds):  # trained as usual; the last trial is the best
+        train_and_evaluate(self, trial, hyperparameters, seeds)
+        return float(trial.number)
+
+    monkeypatch.setattr(objective.Objective, "train_and_evaluate", scored_by_number)
+    policy_kwargs = "policy_kwargs=dict(net_arch=[8], normalize_observations=True, normalize_rewards=True)"
+    settings = TuneSettings(
+        algo="ppo", env_ids=("CartPole-v1",), n_trials=2, n_timesteps=128, n_evaluations=2, n_eval_episodes=1,
+        overrides=("n_steps=64", "batch_size=32", "learning_rate=lin_3e-4", policy_kwargs),
+        # trial 1: a linear schedule from another rate, a network of the search, normalization on (the base's)
+        enqueue=("learning_rate=1e-3,learning_rate_schedule=linear,net_arch=64-64,activation_fn=relu",),
+        output=str(tmp_path / "tune"), progress_bar=False, device="cpu",
+    )  # fmt: skip
+    with open(os.devnull, "w") as devnull:
+        result = tune(settings, console=Console(file=devnull))
+    assert result.study.best_trial.number == 1
+    trial = built[-1]  # the best trial's constructor arguments (one seed)
+    assert _comparable(trial["learning_rate"]) == ("lin", 1e-3, 0.0, 1.0)
+    assert trial["policy_kwargs"]["net_arch"] == {"pi": [64, 64], "vf": [64, 64]}
+    assert trial["policy_kwargs"]["activation_fn"] is nn.ReLU
+    assert trial["policy_kwargs"]["normalize_observations"] is trial["policy_kwargs"]["normalize_rewards"] is True
+    built.clear()
+    argv = [
+        "train", "--algo", "ppo", "--env", "CartPole-v1", "--config", str(result.best_yml), "--n-timesteps", "64",
+        "--seed", "0", "--n-eval-episodes", "1", "--no-progress-bar", "--output", str(tmp_path / "train"),
+    ]  # fmt: skip
+    assert cli.main(argv) == 0
+    (trained,) = built
+    assert _comparable(trained) == _comparable(trial)

@@ -20,12 +20,15 @@ plots, the summary table) are built from those.
 
 Constraints hold by construction, so that no trial is spent on arguments the algorithm rejects: a minibatch is
 the largest divisor of the rollout (``n_steps * n_envs``) not above the sampled ``batch_size``, so it divides the
-rollout and fits in it; gSDE, ``sde_sample_freq`` and ``log_std_init`` exist only for Box action spaces; rollouts
-are at most a quarter of a trial's steps, so that every trial makes at least four updates.
+rollout and fits in it (with ``--fixed batch_size``, the searched rollouts are multiples of the base's minibatch
+instead); gSDE, ``sde_sample_freq`` and ``log_std_init`` exist only for Box action spaces; rollouts are at most a
+quarter of a trial's steps, so that every trial makes at least four updates.
 
 A space is made around a *base* (the preset, possibly with a config file and overrides on top): every range is
-widened to contain the base's value, so the base is always a valid trial (it is enqueued as trial 0, and trains
-exactly the base's hyperparameters, see :meth:`SearchSpace.base_values`).
+widened to contain the base's value, except the task search's ``n_steps`` and ``batch_size``, which keep their
+constraints (a base rollout outside them is not a choice). The base is trial 0 all the same: it is enqueued with
+the nearest point of the space and trains exactly the base's hyperparameters (see :meth:`SearchSpace.base_values`).
+A fixed ``learning_rate`` fixes its schedule too; a schedule that is not searched is the base's kind.
 """
 
 from __future__ import annotations
@@ -48,6 +51,8 @@ SEARCH_MODES: tuple[SearchMode, ...] = ("task", "spec", "narrow")
 NARROW_FRACTION = 0.25
 ONE_MINUS_PREFIX = "one_minus_"
 SCHEDULE_DIMENSION = "learning_rate_schedule"
+# the task search's rollout and minibatch: never widened beyond their choices' range (see search_space)
+ROLLOUT_DIMENSIONS = ("n_steps", "batch_size")
 # task search: rollouts (n_steps * n_envs) between these, and at most a quarter of a trial's steps
 MIN_ROLLOUT, MAX_ROLLOUT, MIN_UPDATES = 64, 8192, 4
 # A2C takes one gradient step per rollout: its rollouts are short (A3C's 5 steps up to RL Zoo's 2048)
@@ -84,6 +89,9 @@ class Dimension:
     target: Target = "argument"
     when: tuple[str, Any] | None = None
     """Searched only when the dimension named first has the value second (``sde_sample_freq`` with gSDE)."""
+    canonical: Callable[[Any], Any] | None = None
+    """Labelled choices: the form of the choices' values that an argument takes before it is compared with them
+    (:func:`separate_net_arch`: a list ``net_arch`` of PPO is the ``dict(pi=..., vf=...)`` SB3 builds from it)."""
 
     @property
     def parameter(self) -> str:
@@ -128,6 +136,8 @@ class Dimension:
         """The inverse of :meth:`argument`: the choice that stands for ``argument`` (``None`` if none does)."""
         if not self.labelled:
             return argument
+        if self.canonical is not None:
+            argument = self.canonical(argument)
         for choice, value in zip(self.choices, self.values, strict=True):
             if _same(value, argument):
                 return choice
@@ -177,7 +187,11 @@ class Dimension:
         """
         if self.kind == "categorical":
             if self.labelled:
-                return self if self.label(value) is not None else self._with_choice(_label_of(self.name, value), value)
+                if self.label(value) is not None:
+                    return self
+                if self.canonical is not None:
+                    value = self.canonical(value)
+                return self._with_choice(_label_of(self.name, value, taken=self.choices), value)
             if value in self.choices:
                 choices = list(self.choices)
             elif isinstance(value, bool | int | float | str) and value is not None:
@@ -245,13 +259,32 @@ def _plain(value: Any) -> Any:
     return value if value is None or isinstance(value, bool | int | float | str) else str(value)
 
 
-def _label_of(name: str, value: Any) -> str:
-    """A label for a base value that is not among a labelled dimension's choices."""
+def _label_of(name: str, value: Any, *, taken: Sequence[Any] = ()) -> str:
+    """A label for a base value that is not among a labelled dimension's choices, none of ``taken`` (a shared
+    trunk's ``256-256`` and A2C's ``dict(pi=[256, 256], vf=[256, 256])`` are different networks)."""
     if name == "net_arch":
-        return net_arch_label(value)
-    if isinstance(value, type):
-        return value.__name__.lower()
-    return str(value)
+        label = net_arch_label(value)
+        if label in taken and isinstance(value, Mapping):
+            label = f"pi:{net_arch_label(value.get('pi', []))},vf:{net_arch_label(value.get('vf', []))}"
+    elif isinstance(value, type):
+        label = value.__name__.lower()
+    else:
+        label = str(value)
+    unique, number = label, 1
+    while unique in taken:
+        number += 1
+        unique = f"{label}#{number}"
+    return unique
+
+
+def separate_net_arch(net_arch: Any) -> Any:
+    """``net_arch`` of a policy with separate actor and critic networks (PPO, TRPO) as ``dict(pi=..., vf=...)``:
+    a list gives each network those layers, as SB3's ``ActorCriticPolicy`` builds it."""
+    if isinstance(net_arch, Mapping):
+        return {"pi": list(net_arch.get("pi", [])), "vf": list(net_arch.get("vf", []))}
+    if isinstance(net_arch, Sequence) and not isinstance(net_arch, str):
+        return {"pi": list(net_arch), "vf": list(net_arch)}
+    return net_arch
 
 
 def net_arch_label(net_arch: Any) -> str:
@@ -314,7 +347,10 @@ class SearchSpace:
                 continue
             value = dimension.argument(values[dimension.name])
             (policy_kwargs if dimension.target == "policy" else arguments)[dimension.name] = value
-        if values.get(SCHEDULE_DIMENSION) == "linear" and isinstance(arguments.get("learning_rate"), float):
+        # a schedule that is not searched (--fixed learning_rate_schedule; TRPO's critic) is the base's kind
+        searched = SCHEDULE_DIMENSION in self.names
+        kind = values.get(SCHEDULE_DIMENSION) if searched else _schedule_kind(self.base.get("learning_rate"))
+        if kind == "linear" and isinstance(arguments.get("learning_rate"), float):
             arguments["learning_rate"] = linear_schedule(arguments["learning_rate"])
         if self.mode == "task" and "batch_size" in arguments:
             n_steps = int(arguments.get("n_steps", self.base.get("n_steps", 0)))
@@ -362,12 +398,24 @@ class SearchSpace:
                 continue
             value = values[dimension.name]
             if dimension.kind == "categorical" and value not in dimension.choices:
-                value = dimension.choices[0]  # a base no choice holds: trial 0 still trains the base itself
+                value = _nearest_choice(dimension.choices, value)  # trial 0 still trains the base itself
             parameters[dimension.parameter] = dimension.to_parameter(value)
         return parameters
 
     def describe(self) -> list[str]:
         return [dimension.describe() for dimension in self.dimensions]
+
+
+def _nearest_choice(choices: Sequence[Any], value: Any) -> Any:
+    """The choice nearest to a base value no choice holds: on a log scale among positive numbers (an ``n_steps``
+    of 7 -> 32), else the first."""
+    if _positive_number(value) and all(_positive_number(choice) for choice in choices):
+        return min(choices, key=lambda choice: abs(math.log(choice / value)))
+    return choices[0]
+
+
+def _positive_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and value > 0
 
 
 def _schedule_kind(learning_rate: Any) -> str:
@@ -477,7 +525,6 @@ SPEC_SPACES: Mapping[str, tuple[Dimension, ...]] = {
     ),
     "a3c": a3c_dimensions(),
 }
-FULL_SPACES = SPEC_SPACES  # the name before --search task existed (sb3_trust.zoo's samplers use it)
 
 
 # --- the task search (--search task) ------------------------------------------------------------------------
@@ -492,16 +539,33 @@ class SpaceContext:
     """Whether the action space is a Box (gSDE and ``log_std_init`` apply)."""
     n_timesteps: int | None = None
     """Steps of a trial (per seed): rollouts are at most a quarter of it."""
+    batch_size: int | None = None
+    """A minibatch that is not searched (``--fixed batch_size``): every rollout is a multiple of it."""
     separate_networks: bool = True
     """Whether ``net_arch`` is the actor's and the critic's (PPO, TRPO) or a shared trunk (A2C)."""
 
 
 def rollout_n_steps(context: SpaceContext) -> tuple[int, ...]:
     """Powers of two ``n_steps`` whose rollouts (``n_steps * n_envs``) lie in 64..8192 steps and fit four times
-    into a trial."""
+    into a trial; with a fixed minibatch (:attr:`SpaceContext.batch_size`), its smallest multiple ``q`` such that
+    ``q * n_envs`` is a multiple of the minibatch, times powers of two, so that the minibatch divides every rollout
+    and fits in it.
+
+    :raises ValueError: if no rollout in range is a multiple of the fixed minibatch
+    """
     top = MAX_ROLLOUT if context.n_timesteps is None else min(MAX_ROLLOUT, context.n_timesteps // MIN_UPDATES)
-    choices = [2**k for k in range(14) if MIN_ROLLOUT <= 2**k * context.n_envs <= max(top, MIN_ROLLOUT)]
-    return tuple(choices) or (max(1, MIN_ROLLOUT // context.n_envs),)
+    top = max(top, MIN_ROLLOUT)
+    batch_size = context.batch_size
+    step = 1 if batch_size is None else batch_size // math.gcd(batch_size, context.n_envs)
+    choices = tuple(step * 2**k for k in range(14) if MIN_ROLLOUT <= step * 2**k * context.n_envs <= top)
+    if batch_size is None:
+        return choices or (max(1, MIN_ROLLOUT // context.n_envs),)
+    if not choices:
+        raise ValueError(
+            f"--fixed batch_size: no rollout (n_steps * n_envs, n_envs={context.n_envs}) of {MIN_ROLLOUT}..{top} "
+            f"steps is a multiple of batch_size {batch_size}; fix n_steps too, or give a batch_size dividing one"
+        )
+    return choices
 
 
 def _rollout_batch_sizes(context: SpaceContext, n_steps: Sequence[int]) -> tuple[int, ...]:
@@ -513,8 +577,9 @@ def _network(context: SpaceContext) -> tuple[Dimension, Dimension]:
         widths = [int(width) for width in label.split("-")]
         return {"pi": widths, "vf": list(widths)} if context.separate_networks else widths
 
+    net_arch = _choice("net_arch", NET_ARCHS, values=[arch(label) for label in NET_ARCHS], target="policy")
     return (
-        _choice("net_arch", NET_ARCHS, values=[arch(label) for label in NET_ARCHS], target="policy"),
+        replace(net_arch, canonical=separate_net_arch) if context.separate_networks else net_arch,
         _choice("activation_fn", ("tanh", "relu"), values=(nn.Tanh, nn.ReLU), target="policy"),
     )
 
@@ -705,11 +770,14 @@ def search_space(
         that cannot be searched
     """
     context = SpaceContext(n_envs=n_envs, box_actions=box_actions, n_timesteps=n_timesteps)
-    template = dimensions_of(algo, mode, context)
-    names = [dimension.name for dimension in template]
+    names = [dimension.name for dimension in dimensions_of(algo, mode, context)]
     unknown = [name for name in fixed if name not in names]
     if unknown:
         raise ValueError(f"{algo}'s {mode} search has no dimension {unknown[0]!r}; its dimensions: {', '.join(names)}")
+    if mode == "task" and "batch_size" in fixed and "n_steps" not in fixed:
+        # the base's minibatch, kept: the searched rollouts are multiples of it
+        context = replace(context, batch_size=int(_argument(algo, base, "batch_size")))
+    template = dimensions_of(algo, mode, context)
     defaults = policy_defaults(algo, policy) if mode == "task" else {}
     policy_kwargs = {**defaults, **(base.get("policy_kwargs") or {})}
     dimensions = []
@@ -717,16 +785,13 @@ def search_space(
         if dimension.name in fixed:
             continue
         if dimension.name == SCHEDULE_DIMENSION:
-            dimensions.append(dimension)
+            if "learning_rate" not in fixed:  # a fixed learning rate keeps its schedule too: the base's, exactly
+                dimensions.append(dimension)
             continue
         if dimension.target == "policy":
             value = policy_kwargs.get(dimension.name)
-        elif dimension.name in base:
-            value = base[dimension.name]
-        elif (found := constructor_default(algo, dimension.name)) is not _NO_DEFAULT:
-            value = found  # an argument the base leaves at the algorithm's default (A3C's use_rms_prop)
         else:
-            raise ValueError(f"{algo} has no argument {dimension.name!r} to search")
+            value = _argument(algo, base, dimension.name)
         if isinstance(value, LinearSchedule) and mode == "task":
             value = float(value.start)
         if dimension.name == "batch_size" and mode != "task":
@@ -736,9 +801,37 @@ def search_space(
         if condition is not None and not _same(_base_value(base, policy_kwargs, condition[0]), condition[1]):
             dimensions.append(dimension)  # conditional on a choice the base does not make: nothing to widen
             continue
+        if mode == "task" and dimension.name in ROLLOUT_DIMENSIONS and not _rollout_allows(dimension, value, context):
+            # the constraints come first: trial 0 still trains the base's own value, the sampler records the nearest
+            dimensions.append(dimension)
+            continue
         dimensions.append(dimension.around(value, mode=mode))
     space = SearchSpace(algo, tuple(dimensions), mode=mode, n_envs=n_envs, base=dict(base), policy_defaults=defaults)
     return space
+
+
+def _argument(algo: str, base: Mapping[str, Any], name: str) -> Any:
+    """The base's value of the constructor argument ``name``, or the algorithm's default where the base leaves it
+    out (A3C's ``use_rms_prop``).
+
+    :raises ValueError: if ``algo`` has no such argument
+    """
+    if name in base:
+        return base[name]
+    if (found := constructor_default(algo, name)) is not _NO_DEFAULT:
+        return found
+    raise ValueError(f"{algo} has no argument {name!r} to search")
+
+
+def _rollout_allows(dimension: Dimension, value: Any, context: SpaceContext) -> bool:
+    """Whether the task search may widen its ``n_steps`` or ``batch_size`` choices to the base's ``value``: only
+    inside the range of its own choices (the rollouts' bounds), and for ``n_steps`` with a fixed minibatch, only
+    to a rollout that is a multiple of it."""
+    if isinstance(value, bool) or not isinstance(value, int) or not dimension.choices:
+        return False
+    if not min(dimension.choices) <= value <= max(dimension.choices):
+        return False
+    return dimension.name != "n_steps" or context.batch_size is None or value * context.n_envs % context.batch_size == 0
 
 
 def _base_value(base: Mapping[str, Any], policy_kwargs: Mapping[str, Any], name: str) -> Any:
@@ -754,7 +847,6 @@ def describe_modes(algo: str, context: SpaceContext | None = None) -> dict[str, 
 
 
 __all__ = [
-    "FULL_SPACES",
     "SEARCH_MODES",
     "SPEC_SPACES",
     "TASK_SPACES",
@@ -770,5 +862,6 @@ __all__ = [
     "policy_defaults",
     "ppo_task_space",
     "search_space",
+    "separate_net_arch",
     "trpo_task_space",
 ]
