@@ -35,6 +35,8 @@ import yaml
 from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
+from sb3_trust.common.messages import first_line
+
 SCHEDULE_PREFIX = "lin_"
 DEFAULT_ENTRY = "default"
 # entry keys that are not constructor arguments (RL Zoo's names)
@@ -63,10 +65,6 @@ _NORMALIZE_KEYS = {
 }
 # module prefixes a "dict(...)" string may name classes from
 _MODULES: Mapping[str, Any] = {"nn": nn, "th.nn": nn, "torch.nn": nn, "th.optim": th.optim, "torch.optim": th.optim}
-
-
-# longest message taken over from another library's exception into a one-line error
-_MAX_LINE = 200
 
 
 class BadInput(ValueError):
@@ -506,13 +504,6 @@ def wrap_env(env: gym.Env, wrappers: tuple[WrapperSpec, ...]) -> gym.Env:
             env.close()
             raise BadInput(f"env_wrapper {path} with arguments {kwargs}: {first_line(error)}") from error
     return env
-
-
-def first_line(error: BaseException) -> str:
-    """An exception's message, cut to its first line (the type's name when it has none)."""
-    lines = str(error).strip().splitlines()
-    line = lines[0] if lines else type(error).__name__
-    return line if len(line) <= _MAX_LINE else line[: _MAX_LINE - 3] + "..."
 
 
 # --- writing ----------------------------------------------------------------------------------------------

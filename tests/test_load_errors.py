@@ -241,3 +241,16 @@ def test_eval_exits_2_with_one_line(zips, capsys, case):
         expected = f"{path} holds a PPO model, not TRPO (--algo trpo)"
     assert lines[0].startswith(f"sb3-trust: error: {expected}")
     assert captured.out == ""
+
+
+def test_first_line_is_the_one_helper_of_every_one_line_error():
+    from sb3_trust import config
+    from sb3_trust.common import messages, safe_load
+
+    assert config.first_line is messages.first_line
+    assert safe_load.first_line is messages.first_line
+    assert messages.first_line(ValueError("  bad value\nsecond line")) == "bad value"
+    assert messages.first_line(KeyError()) == "KeyError"
+    # cut to 200 characters: 197 of the message and "..."
+    assert messages.first_line(ValueError("x" * 250)) == "x" * 197 + "..."
+    assert messages.first_line(ValueError("y" * 200)) == "y" * 200

@@ -37,6 +37,7 @@ from torch import nn
 from sb3_trust.common.advantages import compute_gae
 from sb3_trust.common.distributions import fisher_outputs
 from sb3_trust.common.fast_mlp import PlainActorCritic
+from sb3_trust.common.messages import first_line
 from sb3_trust.common.model_zip import algorithm_of_class, check_model_zip, resolve_model_path
 from sb3_trust.common.non_finite import (
     NON_FINITE_CHOICES,
@@ -637,15 +638,14 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
                 **kwargs,
             )
         except RuntimeError as error:  # load_state_dict: names or shapes of the saved tensors differ
-            first_line = str(error).strip().splitlines()[0]
             raise ValueError(
                 f"{label} is from an incompatible version: its parameters do not fit {cls.__name__}'s policy "
-                f"({first_line})"
+                f"({first_line(error)})"
             ) from error
         except (TypeError, AttributeError, AssertionError, KeyError) as error:
             # a saved value of the wrong kind reaches the constructor or _setup_model deep inside SB3's load
-            first_line = (str(error).strip().splitlines() or [type(error).__name__])[0]
-            raise ValueError(f"{label} holds saved data that {cls.__name__} cannot use ({first_line})") from error
+            problem = first_line(error)
+            raise ValueError(f"{label} holds saved data that {cls.__name__} cannot use ({problem})") from error
 
 
 def _action_sampler(

@@ -74,6 +74,7 @@ from stable_baselines3.common.utils import (
 )
 from stable_baselines3.common.vec_env.patch_gym import _convert_space
 
+from sb3_trust.common.messages import first_line
 from sb3_trust.common.model_zip import read_model_zip, resolve_model_path
 from sb3_trust.common.serialization import (
     JSON_FORM_VERSION,
@@ -154,10 +155,9 @@ def _tensors(archive: zipfile.ZipFile, device: th.device, label: str) -> tuple[d
         try:
             loaded = th.load(io.BytesIO(archive.read(name)), map_location=device, weights_only=True)
         except Exception as error:  # torch's weights-only unpickler refuses objects; a damaged file fails anyhow
-            reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
             raise ValueError(
                 f"{label}: its entry {name!r} is not a file of tensors only (torch.load(weights_only=True) "
-                f"refused it: {reason[:200]})"
+                f"refused it: {first_line(error)})"
             ) from None
         if not isinstance(loaded, dict):
             raise ValueError(f"{label} is damaged: its entry {name!r} holds no dict of tensors")
@@ -385,7 +385,7 @@ def safe_load(
         warnings.warn(
             f"{label}: an A2C/PPO policy saved by SB3 before 1.7.0 (no pi_features_extractor in its parameters, "
             "SB3 issue #1233): loaded without exact matching of the parameter names; save it again to avoid "
-            f"this. Original error: {(str(error).strip().splitlines() or [type(error).__name__])[0]}",
+            f"this. Original error: {first_line(error)}",
             UserWarning,
             stacklevel=2,
         )

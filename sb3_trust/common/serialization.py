@@ -338,9 +338,7 @@ def _decode(node: Any, classes: tuple[type, ...]) -> Any:
 
 
 def _decode_array(form: Mapping[str, Any]) -> np.ndarray:
-    dtype = np.dtype(str(form["dtype"]))
-    if dtype.kind not in _ARRAY_KINDS:
-        raise ValueError(f"an array of dtype {dtype}")
+    dtype = _dtype(form["dtype"], what="an array")
     shape = tuple(int(n) for n in form["shape"])
     if any(n < 0 for n in shape) or math.prod(shape) > MAX_SPACE_SIZE:
         raise ValueError(f"an array of shape {shape}")
@@ -365,12 +363,12 @@ def _decode_space(form: Mapping[str, Any]) -> spaces.Space:
         shape = tuple(int(n) for n in form["shape"])
         if low.shape != shape or high.shape != shape:
             raise ValueError("a Box whose bounds do not have its shape")
-        space = spaces.Box(low=low, high=high, shape=shape, dtype=_numeric_dtype(form["dtype"]))
+        space = spaces.Box(low=low, high=high, shape=shape, dtype=_dtype(form["dtype"]))
     elif kind == "Discrete":
-        space = spaces.Discrete(int(form["n"]), start=int(form["start"]), dtype=_numeric_dtype(form["dtype"]))
+        space = spaces.Discrete(int(form["n"]), start=int(form["start"]), dtype=_dtype(form["dtype"]))
     elif kind == "MultiDiscrete":
         space = spaces.MultiDiscrete(
-            _decode_array(form["nvec"]), dtype=_numeric_dtype(form["dtype"]), start=_decode_array(form["start"])
+            _decode_array(form["nvec"]), dtype=_dtype(form["dtype"]), start=_decode_array(form["start"])
         )
     elif kind == "MultiBinary":
         n = form["n"]
@@ -386,11 +384,17 @@ def _decode_space(form: Mapping[str, Any]) -> spaces.Space:
     return space
 
 
-def _numeric_dtype(text: Any) -> np.dtype:
+def _dtype(text: Any, *, what: str = "a space", kinds: str = _ARRAY_KINDS) -> np.dtype:
+    """The dtype named ``text``, if it is of one of ``kinds`` (never an object or structured dtype)."""
     dtype = np.dtype(str(text))
-    if dtype.kind not in _ARRAY_KINDS:
-        raise ValueError(f"a space of dtype {dtype}")
+    if dtype.kind not in kinds:
+        raise ValueError(f"{what} of dtype {dtype}")
     return dtype
+
+
+def _space_dtype(text: Any) -> np.dtype:
+    """A dtype of SB3's readable fields: integers or floats (the dtypes whose bounds those fields print)."""
+    return _dtype(text, kinds="iuf")
 
 
 def _check_size(space: spaces.Space) -> None:
@@ -507,16 +511,16 @@ def space_from_readable(item: Mapping[str, Any]) -> ReadSpace:
         raise Unreadable(f"a space of type {type_name}")
     try:
         if name == "Box":
-            shape, dtype = _shape(item["_shape"]), _float_or_int_dtype(item["dtype"])
+            shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
             low = _bound(str(item["low"]), item.get("low_repr"), dtype, shape)
             high = _bound(str(item["high"]), item.get("high_repr"), dtype, shape)
             return _box(low, high, shape, dtype, (str(item["low"]), str(item["high"])), short=False)
         if name == "Discrete":
-            dtype = _float_or_int_dtype(item.get("dtype", "int64"))
+            dtype = _space_dtype(item.get("dtype", "int64"))
             discrete = spaces.Discrete(_int(item["n"]), start=_int(item.get("start", 0)), dtype=dtype)
             return ReadSpace(discrete, True, "Discrete")
         if name == "MultiDiscrete":
-            shape, dtype = _shape(item["_shape"]), _float_or_int_dtype(item["dtype"])
+            shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
             nvec, nvec_exact = _parse_array(str(item["nvec"]), dtype, shape)
             start, start_exact = _parse_array(str(item["start"]), dtype, shape)
             if nvec is None or start is None:
@@ -646,13 +650,6 @@ def _int(value: Any) -> int:
     return int(value)
 
 
-def _float_or_int_dtype(text: Any) -> np.dtype:
-    dtype = np.dtype(str(text))
-    if dtype.kind not in "iuf":
-        raise ValueError(f"a space of dtype {dtype}")
-    return dtype
-
-
 def _int_literal(text: str) -> Any:
     """Integers as NumPy prints them (``[[3 3]\n [2 2]]``) or as Python does (``(2, 3)``, ``5``)."""
     text = re.sub(r"\]\s*\[", "],[", text.strip())
@@ -703,7 +700,7 @@ class _SpaceText:
             self._expect(",")
             shape = _shape(ast.literal_eval(self._balanced("(", ")")))
             self._expect(",")
-            dtype = _float_or_int_dtype(self._match(self._NAME))
+            dtype = _space_dtype(self._match(self._NAME))
             self._expect(")")
             bounds = (low, high)
             return _box(
@@ -712,7 +709,7 @@ class _SpaceText:
         if name == "Discrete":
             n = int(self._argument())
             options = self._options()
-            dtype = _float_or_int_dtype(options.get("dtype", "int64"))
+            dtype = _space_dtype(options.get("dtype", "int64"))
             return ReadSpace(spaces.Discrete(n, start=int(options.get("start", 0)), dtype=dtype), True, "Discrete")
         if name == "MultiDiscrete":
             nvec = np.array(_int_literal(self._argument()))

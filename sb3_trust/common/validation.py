@@ -20,6 +20,8 @@ from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor
 from torch import nn
 
+from sb3_trust.common.messages import first_line
+
 # SB3's RolloutBuffer keeps, per step and environment, the observation and the action plus six float32 scalars
 # (reward, return, episode start, value, log-probability, advantage)
 _ROLLOUT_SCALARS = 6
@@ -400,8 +402,7 @@ def _check_optimizer_kwargs(optimizer: Any, optimizer_kwargs: Any) -> None:
     try:
         optimizer([nn.Parameter(th.zeros(1))], lr=1e-3, **optimizer_kwargs)
     except (TypeError, ValueError, RuntimeError) as error:
-        first_line = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise ArgumentError(f"policy_kwargs optimizer_kwargs {dict(optimizer_kwargs)!r}: {first_line}") from None
+        raise ArgumentError(f"policy_kwargs optimizer_kwargs {dict(optimizer_kwargs)!r}: {first_line(error)}") from None
 
 
 def check_base_arguments(

@@ -54,6 +54,7 @@ from optuna.storages.journal import JournalFileBackend
 from optuna.trial import FrozenTrial, TrialState
 from sqlalchemy.exc import IntegrityError, ProgrammingError
 
+from sb3_trust.common.messages import first_line
 from sb3_trust.config import BadInput
 from sb3_trust.tuning.objective import Objective, TrialFailed
 
@@ -161,15 +162,11 @@ def open_storage(url: str, *, heartbeat_interval: int) -> BaseStorage:
                 # workers that open a new database at once all create Optuna's tables and first rows: one wins,
                 # the others collide (duplicate key in pg_type, table exists); opened again, all is in place
                 if attempt == RDB_ATTEMPTS:
-                    raise BadInput(f"cannot open storage {_redacted(url)}: {_first_line(error)}") from error
+                    raise BadInput(f"cannot open storage {_redacted(url)}: {first_line(error)}") from error
                 time.sleep(random.uniform(0.1, 0.5) * attempt)
             except Exception as error:  # SQLAlchemy's errors and a missing driver: say which, in one line
-                raise BadInput(f"cannot open storage {_redacted(url)}: {_first_line(error)}") from error
+                raise BadInput(f"cannot open storage {_redacted(url)}: {first_line(error)}") from error
     raise AssertionError("unreachable")  # pragma: no cover
-
-
-def _first_line(error: Exception) -> str:
-    return str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
 
 
 def _with_installed_driver(url: str) -> str:
