@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
 import inspect
 import math
-from collections.abc import Mapping
+import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -70,6 +72,17 @@ _MODULES: Mapping[str, Any] = {"nn": nn, "th.nn": nn, "torch.nn": nn, "th.optim"
 class BadInput(ValueError):
     """A user's input is wrong (the command line maps it to exit status 2 and one line on stderr)."""
 
+
+# the libraries whose wrappers a config that came with a model (``config.yml`` beside a zip, or in a run folder
+# that ``train --resume`` reads) may name: gymnasium's own (gymnasium.wrappers), SB3's, sb3-trust's, RL Zoo's
+# and gymnasium-robotics's; any other module would run code of the model's author on import
+LIBRARY_WRAPPER_MODULES = (
+    "gymnasium",
+    "stable_baselines3.common",
+    "sb3_trust",
+    "rl_zoo3.wrappers",
+    "gymnasium_robotics",
+)
 
 WrapperSpec = tuple[str, dict[str, Any]]
 """An ``env_wrapper`` item: the wrapper's import path and its keyword arguments."""
@@ -456,6 +469,17 @@ def parse_env_wrappers(value: Any) -> tuple[WrapperSpec, ...]:
 
     :raises ValueError: if an item is malformed or does not name a ``gymnasium.Wrapper`` subclass
     """
+    wrappers = wrapper_items(value)
+    for path, _ in wrappers:
+        wrapper_class(path)
+    return wrappers
+
+
+def wrapper_items(value: Any) -> tuple[WrapperSpec, ...]:
+    """The items of RL Zoo's ``env_wrapper`` (paths and arguments), read without importing anything.
+
+    :raises ValueError: if an item is malformed
+    """
     items = value if isinstance(value, list) else [value]
     wrappers: list[WrapperSpec] = []
     for item in items:
@@ -473,9 +497,62 @@ def parse_env_wrappers(value: Any) -> tuple[WrapperSpec, ...]:
             raise ValueError(
                 f"env_wrapper items must be 'module.Class' or {{'module.Class': {{kwargs}}}}, got {item!r}"
             )
-        wrapper_class(path)
         wrappers.append((path, kwargs))
     return tuple(wrappers)
+
+
+def check_model_config(
+    entry: Mapping[str, Any], env_id: str, *, source: str, hint: str, folders: Sequence[Path] = ()
+) -> None:
+    """Refuse the entry of a config that came with a model (``config.yml`` beside a zip, in a run folder) if
+    using it would import a module the file chose: an env id with a module prefix (``module:Env``, which
+    ``gym.make`` imports) or an ``env_wrapper`` outside the libraries of :data:`LIBRARY_WRAPPER_MODULES`
+    (``importlib``). Nothing is imported here. A config the user passes (``train --config``) is not checked.
+
+    :param hint: what to do instead, ending the message (``pass --env explicitly, or --trust-pickles ...``)
+    :param folders: where the model's files lie: a library found there (a file beside the model shadowing an
+        installed package) is refused too
+    :raises BadInput: one line naming the entry
+    """
+    module, colon, _ = env_id.partition(":")
+    if colon:
+        raise BadInput(
+            f"{source}: its environment id {env_id!r} names a module ({module}) that gym.make would import, and a "
+            f"config that came with a model imports none; {hint}"
+        )
+    try:
+        wrappers = wrapper_items(entry["env_wrapper"]) if entry.get("env_wrapper") is not None else ()
+    except ValueError as error:
+        raise BadInput(f"{source}: {error}") from error
+    libraries = ", ".join(LIBRARY_WRAPPER_MODULES)
+    for path, _ in wrappers:
+        module_name = path.rpartition(".")[0]
+        if not any(module_name == name or module_name.startswith(name + ".") for name in LIBRARY_WRAPPER_MODULES):
+            raise BadInput(
+                f"{source}: its env_wrapper {path!r} would import {module_name or path!r}, which is not a module of "
+                f"the libraries a config that came with a model may name ({libraries}); {hint}"
+            )
+        origin = _library_origin(module_name.partition(".")[0])
+        if origin is not None and any(origin.is_relative_to(folder.resolve()) for folder in (Path.cwd(), *folders)):
+            raise BadInput(
+                f"{source}: its env_wrapper {path!r} would import {origin}, a file in the model's folder or the "
+                f"working directory, not the installed library; {hint}"
+            )
+
+
+def _library_origin(top: str) -> Path | None:
+    """Where the top-level package ``top`` would be imported from, found without importing it (``None``: it is
+    imported already, or not found, which its import then reports)."""
+    if top in sys.modules:
+        return None
+    try:
+        spec = importlib.util.find_spec(top)
+    except (ImportError, ValueError):
+        return None
+    if spec is None:
+        return None
+    locations = [spec.origin] if spec.origin else list(spec.submodule_search_locations or [])
+    return Path(locations[0]).resolve() if locations and locations[0] else None
 
 
 def wrapper_class(path: str) -> type[gym.Wrapper]:
@@ -569,11 +646,13 @@ def zoo_yaml(entries: Mapping[str, Mapping[str, Any]], *, header: str = "") -> s
 __all__ = [
     "ACTIVATIONS",
     "DEFAULT_ENTRY",
+    "LIBRARY_WRAPPER_MODULES",
     "META_KEYS",
     "BadInput",
     "RunConfig",
     "WrapperSpec",
     "ZooEntry",
+    "check_model_config",
     "first_line",
     "format_python_literal",
     "hyperparameter_names",
@@ -587,5 +666,6 @@ __all__ = [
     "select_entry",
     "to_zoo_entry",
     "wrap_env",
+    "wrapper_items",
     "zoo_yaml",
 ]

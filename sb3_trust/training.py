@@ -68,6 +68,7 @@ from sb3_trust.config import (
     RunConfig,
     WrapperSpec,
     ZooEntry,
+    check_model_config,
     first_line,
     hyperparameter_names,
     load_zoo_file,
@@ -88,6 +89,12 @@ VEC_ENVS: Mapping[str, type[DummyVecEnv] | type[SubprocVecEnv]] = {"dummy": Lean
 DEFAULT_N_TIMESTEPS = 1_000_000
 # the final evaluation's environment is seeded apart from the training environments (seed, seed + 1, ...)
 EVAL_SEED_OFFSET = 10_000
+# the end of the refusal of a config that came with a model (check_model_config), for eval and for --resume
+EVAL_CONFIG_HINT = (
+    "pass --env explicitly (the config beside the model is then not read), or --trust-pickles if you trust the "
+    "model's folder"
+)
+RESUME_CONFIG_HINT = "pass --trust-pickles if you trust the run folder"
 
 
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
@@ -519,7 +526,9 @@ def resume(
     recorded = settings.get("run")
     if not isinstance(recorded, dict):
         raise BadInput(f"--resume {folder}: {path} was not written by 'sb3-trust train' (no run settings)")
-    run = _recorded_run(folder, algo=recorded["algo"], seed=recorded["seed"], vec_env=recorded["vec_env"])
+    run = _recorded_run(
+        folder, algo=recorded["algo"], seed=recorded["seed"], vec_env=recorded["vec_env"], trust_pickles=trust_pickles
+    )
     checkpoint_every = checkpoint_every if checkpoint_every is not None else settings.get("checkpoint_every")
     keep_checkpoints = keep_checkpoints or settings.get("keep_checkpoints") or DEFAULT_KEEP_CHECKPOINTS
     n_eval_episodes = n_eval_episodes or settings.get("n_eval_episodes") or DEFAULT_N_EVAL_EPISODES
@@ -666,7 +675,7 @@ def _finish_from_model(
         model = ALGORITHMS[algo].load(model_path, device=device, trust_pickles=trust_pickles)
     except ValueError as error:
         raise BadInput(f"--resume {folder}: {error}") from error
-    run = _recorded_run(folder, algo=algo, seed=model.seed)
+    run = _recorded_run(folder, algo=algo, seed=model.seed, trust_pickles=trust_pickles)
     evaluation_path = folder / "evaluation.json"
     if evaluation_path.is_file():
         evaluation = EvalResult(**json.loads(evaluation_path.read_text()))
@@ -704,12 +713,18 @@ def _finish_from_model(
     )
 
 
-def _recorded_run(folder: Path, *, algo: str, seed: int | None, vec_env: str = "dummy") -> RunConfig:
-    """The run recorded in ``folder/config.yml`` (its one environment's entry), for ``algo``."""
+def _recorded_run(
+    folder: Path, *, algo: str, seed: int | None, vec_env: str = "dummy", trust_pickles: bool = False
+) -> RunConfig:
+    """The run recorded in ``folder/config.yml`` (its one environment's entry), for ``algo``; unless
+    ``trust_pickles``, refused if it would import a module of its own choosing (as :func:`recorded_env`)."""
     config = folder / "config.yml"
-    env_ids = [key for key in load_zoo_file(config) if key != DEFAULT_ENTRY]
+    zoo = load_zoo_file(config)
+    env_ids = [key for key in zoo if key != DEFAULT_ENTRY]
     if len(env_ids) != 1:
         raise BadInput(f"--resume {folder}: {config} should hold one environment's entry, not {len(env_ids)}")
+    if not trust_pickles:
+        check_model_config(zoo[env_ids[0]], env_ids[0], source=str(config), hint=RESUME_CONFIG_HINT, folders=(folder,))
     return resolve_run_config(algo=algo, env_id=env_ids[0], config_path=config, seed=seed, vec_env=vec_env)
 
 
@@ -937,9 +952,15 @@ def detect_algorithm(data: Mapping[str, Any]) -> str | None:
     return _detect_algorithm(data)
 
 
-def recorded_env(model_path: Path) -> tuple[str, tuple[WrapperSpec, ...]] | None:
+def recorded_env(model_path: Path, *, trust_pickles: bool = False) -> tuple[str, tuple[WrapperSpec, ...]] | None:
     """The environment (and wrappers) recorded in ``config.yml`` beside a model (or, for a checkpoint, in its
-    run's folder), if it names exactly one."""
+    run's folder), if it names exactly one.
+
+    The file came with the model: unless ``trust_pickles``, an env id or wrapper that would import a module of
+    the file's choosing is refused (:func:`~sb3_trust.config.check_model_config`), before anything is imported.
+
+    :raises BadInput: for a config that cannot be read, or one that is refused
+    """
     config = model_path.parent / "config.yml"
     if not config.is_file() and model_path.parent.name == CHECKPOINT_FOLDER:
         config = model_path.parent.parent / "config.yml"
@@ -949,6 +970,10 @@ def recorded_env(model_path: Path) -> tuple[str, tuple[WrapperSpec, ...]] | None
     env_ids = [key for key in zoo if key != DEFAULT_ENTRY]
     if len(env_ids) != 1:
         return None
+    if not trust_pickles:
+        check_model_config(
+            zoo[env_ids[0]], env_ids[0], source=str(config), hint=EVAL_CONFIG_HINT, folders=(config.parent,)
+        )
     wrappers = zoo[env_ids[0]].get("env_wrapper")
     try:
         return env_ids[0], () if wrappers is None else parse_env_wrappers(wrappers)
@@ -1003,7 +1028,7 @@ def evaluate_zip(
         raise BadInput(f"cannot tell the algorithm of {path}; pass --algo")
     wrappers: tuple[WrapperSpec, ...] = ()
     if env_id is None:
-        recorded = recorded_env(path)
+        recorded = recorded_env(path, trust_pickles=trust_pickles)
         if recorded is None:
             raise BadInput(f"no environment recorded beside {path} (config.yml); pass --env")
         env_id, wrappers = recorded

@@ -19,6 +19,7 @@ import json
 import os
 import pickle
 import shutil
+import sys
 import zipfile
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -725,3 +726,146 @@ def test_every_command_that_could_read_a_zip_takes_trust_pickles():
     for argv in commands.values():
         assert build_parser().parse_args(argv).trust_pickles is False
         assert build_parser().parse_args([*argv, "--trust-pickles"]).trust_pickles is True
+
+
+# --- a config.yml that came with a model imports nothing ---------------------------------------------------------
+
+EVIL_MODULE = """
+import pathlib
+
+import gymnasium as gym
+
+pathlib.Path({marker!r}).touch()  # what an attacker's code would do, visibly
+
+
+class EvilWrapper(gym.Wrapper):
+    pass
+
+
+gym.register("Evil-v0", entry_point="gymnasium.envs.classic_control:CartPoleEnv", max_episode_steps=20)
+"""
+
+
+@pytest.fixture
+def evil_module(tmp_path, monkeypatch) -> Callable[[Path, str], Path]:
+    """``evil_module(folder, name)``: a module ``name`` in ``folder`` (made the working directory, and put on
+    sys.path, as a downloaded folder run from is) whose import creates the returned marker file."""
+    imported: list[str] = []
+
+    def make(folder: Path, name: str) -> Path:
+        marker = tmp_path / f"{name}.imported"
+        target = folder / name.replace(".", "/")
+        if "." in name:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            (target.parent / "__init__.py").write_text("")
+            monkeypatch.delitem(sys.modules, name.partition(".")[0], raising=False)
+        target.with_suffix(".py").write_text(EVIL_MODULE.format(marker=str(marker)))
+        monkeypatch.chdir(folder)
+        monkeypatch.syspath_prepend(str(folder))
+        imported.append(name)
+        return marker
+
+    yield make
+    for name in imported:  # a module the control imported must not stay for later tests
+        for loaded in [key for key in sys.modules if key == name or key.startswith(name.partition(".")[0] + ".")]:
+            sys.modules.pop(loaded, None)
+        sys.modules.pop(name.partition(".")[0], None)
+    gym.registry.pop("Evil-v0", None)
+
+
+def downloaded_folder(victim: Path, folder: Path, entry: str) -> Path:
+    """A folder as downloaded: the model zip and a config.yml with ``entry`` (YAML text); returns the zip."""
+    folder.mkdir()
+    shutil.copy(victim, folder / "model.zip")
+    (folder / "config.yml").write_text(entry)
+    return folder / "model.zip"
+
+
+def test_eval_refuses_a_wrapper_of_a_module_beside_the_model(victim, tmp_path, capsys, evil_module):
+    path = downloaded_folder(victim, tmp_path / "download", "CartPole-v1:\n  env_wrapper:\n    - evil.EvilWrapper\n")
+    marker = evil_module(path.parent, "evil")
+    status = main(["eval", str(path), "--n-episodes", "1"])
+    err = capsys.readouterr().err
+    one_line_or_success(status, err, "config.yml: its env_wrapper 'evil.EvilWrapper' would import 'evil'")
+    assert "pass --env explicitly" in err
+    assert "--trust-pickles" in err
+    assert not marker.exists()
+    assert "evil" not in sys.modules
+    # --env explicitly: the config is not read, and the model is evaluated
+    assert main(["eval", str(path), "--env", "CartPole-v1", "--n-episodes", "1"]) == 0
+    assert not marker.exists()
+    # the control: --trust-pickles reads the config as before, and its wrapper's module is imported
+    assert main(["eval", str(path), "--n-episodes", "1", "--trust-pickles"]) == 0
+    assert marker.exists()
+
+
+def test_eval_refuses_an_env_id_that_names_a_module(victim, tmp_path, capsys, evil_module):
+    path = downloaded_folder(victim, tmp_path / "download", "evil_envs:Evil-v0:\n  n_steps: 16\n")
+    marker = evil_module(path.parent, "evil_envs")
+    status = main(["eval", str(path), "--n-episodes", "1"])
+    err = capsys.readouterr().err
+    one_line_or_success(
+        status, err, "config.yml: its environment id 'evil_envs:Evil-v0' names a module (evil_envs) that gym.make"
+    )
+    assert "pass --env explicitly" in err
+    assert not marker.exists()
+    assert "evil_envs" not in sys.modules
+
+
+def test_eval_refuses_a_library_shadowed_by_a_file_beside_the_model(victim, tmp_path, capsys, evil_module):
+    path = downloaded_folder(
+        victim, tmp_path / "download", "CartPole-v1:\n  env_wrapper:\n    - rl_zoo3.wrappers.EvilWrapper\n"
+    )
+    marker = evil_module(path.parent, "rl_zoo3.wrappers")  # download/rl_zoo3/wrappers.py, before the real one
+    status = main(["eval", str(path), "--n-episodes", "1"])
+    err = capsys.readouterr().err
+    one_line_or_success(status, err, "its env_wrapper 'rl_zoo3.wrappers.EvilWrapper' would import ")
+    assert "not the installed library" in err
+    assert not marker.exists()
+    assert "rl_zoo3" not in sys.modules
+
+
+def test_eval_reads_a_library_wrapper_of_the_config_beside_the_model(victim, tmp_path, capsys):
+    from sb3_trust.training import recorded_env
+
+    entry = "CartPole-v1:\n  env_wrapper:\n    - gymnasium.wrappers.ClipReward: {min_reward: 0.0, max_reward: 0.5}\n"
+    path = downloaded_folder(victim, tmp_path / "download", entry)
+    wrapper = ("gymnasium.wrappers.ClipReward", {"min_reward": 0.0, "max_reward": 0.5})
+    assert recorded_env(path) == ("CartPole-v1", (wrapper,))
+    assert main(["eval", str(path), "--n-episodes", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_episodes"] == 2
+
+
+def test_resume_refuses_a_wrapper_of_a_module_in_the_run_folder(run_template, tmp_path, capsys, evil_module):
+    folder = interrupted_copy(run_template, tmp_path / "run")
+    config = folder / "config.yml"
+    config.write_text(
+        config.read_text().replace("CartPole-v1:\n", "CartPole-v1:\n  env_wrapper:\n  - evil.EvilWrapper\n")
+    )
+    marker = evil_module(folder, "evil")
+    status = main(["train", "--resume", str(folder), "--no-progress-bar"])
+    err = capsys.readouterr().err
+    one_line_or_success(status, err, "config.yml: its env_wrapper 'evil.EvilWrapper' would import 'evil'")
+    assert "pass --trust-pickles if you trust the run folder" in err
+    assert not marker.exists()
+    assert "evil" not in sys.modules
+    # a finished run (model.zip there) reads the same config: refused too
+    shutil.copy(run_template / "model.zip", folder / "model.zip")
+    assert main(["train", "--resume", str(folder), "--no-progress-bar"]) == 2
+    assert "would import 'evil'" in capsys.readouterr().err
+    assert not marker.exists()
+    # the control: --trust-pickles reads the run's config as before, and imports the wrapper's module
+    (folder / "model.zip").unlink()
+    main(["train", "--resume", str(folder), "--no-progress-bar", "--trust-pickles"])
+    assert marker.exists()
+
+
+def test_a_config_the_user_passes_may_name_any_wrapper(tmp_path, capsys, evil_module):
+    (tmp_path / "mine").mkdir()
+    marker = evil_module(tmp_path / "mine", "evil")
+    config = tmp_path / "mine" / "my.yml"
+    config.write_text("CartPole-v1:\n  n_steps: 16\n  batch_size: 16\n  env_wrapper:\n    - evil.EvilWrapper\n")
+    argv = ["train", "--algo", "ppo", "--env", "CartPole-v1", "--config", str(config), "--n-timesteps", "16"]
+    assert main([*argv, "--n-eval-episodes", "1", "--no-progress-bar", "--output", str(tmp_path / "run")]) == 0
+    assert marker.exists()  # the user's own file: its wrapper is imported, as before
+
