@@ -869,3 +869,82 @@ def test_a_config_the_user_passes_may_name_any_wrapper(tmp_path, capsys, evil_mo
     assert main([*argv, "--n-eval-episodes", "1", "--no-progress-bar", "--output", str(tmp_path / "run")]) == 0
     assert marker.exists()  # the user's own file: its wrapper is imported, as before
 
+
+# --- a space too large to rebuild is refused before it is allocated -------------------------------------------
+
+_BOX = "<class 'gymnasium.spaces.box.Box'>"
+TOO_LARGE: dict[str, tuple[str, dict[str, Any], str]] = {
+    # 10**6 * 10**6 = 10**12 numbers of a Box: 4 TB of float32 bounds
+    "Box": (
+        "observation_space",
+        {":type:": _BOX, "dtype": "float32", "_shape": [10**6, 10**6], "low": "-1.0", "high": "1.0",
+         "low_repr": "-1.0", "high_repr": "1.0", "bounded_below": "True", "bounded_above": "True"},
+        "shape (1000000, 1000000) makes it a space of 1000000000000 elements",
+    ),
+    # one array element, but 10**12 categories: the policy's action head would have 10**12 outputs
+    "MultiDiscrete nvec": (
+        "action_space",
+        {":type:": "<class 'gymnasium.spaces.multi_discrete.MultiDiscrete'>", "nvec": "[1000000000000]",
+         "start": "[0]", "dtype": "int64", "_shape": [1]},
+        # the array's 1 element, then its 10**12 categories: 1 + 10**12
+        "a MultiDiscrete of 1000000000000 categories (the sum of nvec) makes it a space of 1000000000001 elements",
+    ),
+    "MultiBinary": (
+        "action_space",
+        {":type:": "<class 'gymnasium.spaces.multi_binary.MultiBinary'>", "n": 10**9, "_shape": [10**9]},
+        "shape (1000000000,) makes it a space of 1000000000 elements",
+    ),
+    # two parts of 6 * 10**7 each: each under the limit, 1.2 * 10**8 in all
+    "Dict in all": (
+        "observation_space",
+        {":type:": "<class 'gymnasium.spaces.dict.Dict'>",
+         "spaces": "{'a': Discrete(60000000), 'b': MultiBinary(60000000)}"},
+        "shape (60000000,) makes it a space of 120000000 elements",
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(TOO_LARGE))
+def test_a_space_too_large_is_refused_before_it_is_allocated(victim, tmp_path, capsys, case):
+    import tracemalloc
+
+    key, item, expected = TOO_LARGE[case]
+    item = {**item, ":serialized:": pickled_payload(tmp_path / "marker")}
+    path = rewrite(victim, tmp_path / "large.zip", data=lambda data: data.update({key: item}))
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match="more than the 100000000") as raised:
+            PPO.load(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    message = str(raised.value)
+    assert message.startswith(f"{path}: its {key!r} is refused: {expected}, more than the 100000000 (10**8) ")
+    assert "\n" not in message
+    assert not isinstance(raised.value, SafeLoadError)  # not a question of trust: no opt-out is offered
+    assert peak < 64 * 2**20  # refused before anything of that size was allocated
+    status = main(["eval", str(path), "--env", "CartPole-v1", "--n-episodes", "1"])
+    one_line_or_success(status, capsys.readouterr().err, "more than the 100000000 (10**8) elements")
+    assert not (tmp_path / "marker").exists()
+
+
+def test_a_too_large_space_in_the_json_form_is_refused_not_read_around(victim, tmp_path):
+    # the JSON form bound to the real pickle (its digest), holding a MultiBinary of 10**9: refused, not left for
+    # the readable fields (which describe CartPole's Discrete(2)) to stand in
+    entries = read_entries(victim)
+    form = json.loads(entries[SAFE_DATA_ENTRY])
+    form["items"]["action_space"]["value"] = {"space": {"type": "MultiBinary", "n": 10**9, "np_random": None}}
+    path = rewrite(victim, tmp_path / "large.zip", entries={SAFE_DATA_ENTRY: json.dumps(form).encode()})
+    with pytest.raises(ValueError, match=r"its 'action_space' is refused: shape \(1000000000,\) makes it a space"):
+        PPO.load(path)
+
+
+def test_spaces_up_to_the_limit_are_rebuilt():
+    # 10**8 elements in all: a Dict of Discrete(5 * 10**7) and MultiBinary(5 * 10**7) (neither allocates)
+    item = readable(spaces.Dict({"a": spaces.Discrete(5 * 10**7), "b": spaces.MultiBinary(5 * 10**7)}))
+    read = space_from_readable(item)
+    assert read.exact
+    assert read.space["a"].n == 5 * 10**7
+    assert read.space["b"].n == 5 * 10**7
+    assert serialization.MAX_SPACE_SIZE == 10**8
+

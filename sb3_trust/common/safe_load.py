@@ -79,6 +79,7 @@ from sb3_trust.common.model_zip import read_model_zip, resolve_model_path
 from sb3_trust.common.serialization import (
     JSON_FORM_VERSION,
     ReadSpace,
+    SpaceTooLarge,
     Unreadable,
     class_name,
     class_object_from_readable,
@@ -252,6 +253,8 @@ def read_data(
             data[key] = read_item(key, item, json_items.get(key), classes=classes, env_spaces=env_spaces)
         except _SpaceMismatch as mismatch:
             raise ValueError(f"{label}: {mismatch}") from None
+        except SpaceTooLarge as problem:
+            raise _too_large(label, key, problem) from None
         except Unreadable as problem:
             if key in DERIVED_KEYS:  # rebuilt by _setup_model from DERIVED_KEYS[key]
                 continue
@@ -282,6 +285,11 @@ def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str, *, nee
         f"{label}: its {key!r} cannot be read without unpickling it: it is {problem}; pass {env}"
         f"custom_objects={{{key!r}: ...}}, or, {OPT_OUT}"
     )
+
+
+def _too_large(label: str, key: str, problem: SpaceTooLarge) -> ValueError:
+    # not a question of trust: SB3's load would allocate it too
+    return ValueError(f"{label}: its {key!r} is refused: {problem}")
 
 
 def _missing_module(name: str) -> bool:
@@ -423,6 +431,8 @@ def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseA
             continue
         try:
             read_item(key, item, json_items.get(key))
+        except SpaceTooLarge as problem:
+            raise _too_large(label, key, problem) from None
         except _NeedsEnv:
             try:
                 found[key] = read_item(key, item, json_items.get(key), env_spaces={key: getattr(wrapped, key)})

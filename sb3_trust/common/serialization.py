@@ -25,11 +25,13 @@ from __future__ import annotations
 
 import ast
 import base64
+import contextlib
 import importlib
 import math
 import re
 from collections import OrderedDict, deque
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextvars import ContextVar
 from dataclasses import dataclass
 from decimal import Decimal
 from typing import Any
@@ -45,7 +47,9 @@ from torch import nn, optim
 from sb3_trust.common import policies as trust_policies
 
 JSON_FORM_VERSION = 1
-# more numbers than any space a policy takes: a bound on what a damaged or hostile file makes us allocate
+# more elements than any space a policy takes (the numbers of its arrays, and the categories of its discrete
+# parts, which a policy's action head or one-hot encoding allocates): a bound on what a damaged or hostile
+# file makes the loader allocate; the total of a Dict space's parts counts
 MAX_SPACE_SIZE = 10**8
 # NumPy's default print precision: SB3's readable bounds are str(array) under the saving process's print
 # options, assumed to be NumPy's defaults (an element printed with fewer digits is its shortest repr)
@@ -56,6 +60,46 @@ _BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
 
 class Unreadable(Exception):
     """A value that cannot be rebuilt without unpickling; ``str`` says what it is, for the loader's message."""
+
+
+class SpaceTooLarge(ValueError):
+    """A space of more than :data:`MAX_SPACE_SIZE` elements, refused before it is allocated; ``str`` says how
+    large and the limit."""
+
+
+# the elements of the space being rebuilt so far (its parts, for a Dict space): see _charge
+_BUDGET: ContextVar[list[int] | None] = ContextVar("sb3_trust_space_budget", default=None)
+
+
+@contextlib.contextmanager
+def _space_budget() -> Iterator[None]:
+    """Count the elements of the spaces rebuilt inside against one :data:`MAX_SPACE_SIZE` (a budget already
+    counting, for an enclosing space, goes on)."""
+    if _BUDGET.get() is not None:
+        yield
+        return
+    token = _BUDGET.set([0])
+    try:
+        yield
+    finally:
+        _BUDGET.reset(token)
+
+
+def _charge(count: int, what: str) -> None:
+    """Count ``count`` more elements of the space being rebuilt, before they are allocated.
+
+    :raises SpaceTooLarge: past :data:`MAX_SPACE_SIZE`
+    """
+    budget = _BUDGET.get()
+    total = count + (budget[0] if budget is not None else 0)
+    if total > MAX_SPACE_SIZE:
+        raise SpaceTooLarge(
+            f"{what} makes it a space of {total} elements, more than the {MAX_SPACE_SIZE} (10**8) elements the "
+            "safe loader rebuilds (the numbers of a space's arrays and the categories of its discrete parts): a "
+            "damaged file, or one made to exhaust memory"
+        )
+    if budget is not None:
+        budget[0] = total
 
 
 # --- the allowlist of classes ------------------------------------------------------------------------------
@@ -279,8 +323,9 @@ def from_json_form(node: Any, *, classes: Iterable[type] = ()) -> Any:
     """
     classes = tuple(classes)
     try:
-        return _decode(node, classes)
-    except Unreadable:
+        with _space_budget():
+            return _decode(node, classes)
+    except (Unreadable, SpaceTooLarge):
         raise
     except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError, RecursionError) as error:
         raise Unreadable(f"a malformed value ({type(error).__name__}: {error})") from None
@@ -339,9 +384,7 @@ def _decode(node: Any, classes: tuple[type, ...]) -> Any:
 
 def _decode_array(form: Mapping[str, Any]) -> np.ndarray:
     dtype = _dtype(form["dtype"], what="an array")
-    shape = tuple(int(n) for n in form["shape"])
-    if any(n < 0 for n in shape) or math.prod(shape) > MAX_SPACE_SIZE:
-        raise ValueError(f"an array of shape {shape}")
+    shape = _shape(form["shape"], charge=False)
     raw = base64.b64decode(str(form["data"]).encode(), validate=True)
     return np.frombuffer(raw, dtype=dtype).reshape(shape).copy()
 
@@ -359,26 +402,25 @@ def _decode_space(form: Mapping[str, Any]) -> spaces.Space:
     kind = form["type"]
     space: spaces.Space
     if kind == "Box":
-        low, high = _decode_array(form["low"]), _decode_array(form["high"])
-        shape = tuple(int(n) for n in form["shape"])
-        if low.shape != shape or high.shape != shape:
+        shape = _shape(form["shape"])  # counted before the bounds are allocated
+        if _shape(form["low"]["shape"], charge=False) != shape or _shape(form["high"]["shape"], charge=False) != shape:
             raise ValueError("a Box whose bounds do not have its shape")
+        low, high = _decode_array(form["low"]), _decode_array(form["high"])
         space = spaces.Box(low=low, high=high, shape=shape, dtype=_dtype(form["dtype"]))
     elif kind == "Discrete":
-        space = spaces.Discrete(int(form["n"]), start=int(form["start"]), dtype=_dtype(form["dtype"]))
+        space = _discrete(form["n"], form["start"], _dtype(form["dtype"]))
     elif kind == "MultiDiscrete":
-        space = spaces.MultiDiscrete(
-            _decode_array(form["nvec"]), dtype=_dtype(form["dtype"]), start=_decode_array(form["start"])
-        )
+        shape = _shape(form["nvec"]["shape"])
+        if _shape(form["start"]["shape"], charge=False) != shape:
+            raise ValueError("a MultiDiscrete whose start does not have its shape")
+        space = _multi_discrete(_decode_array(form["nvec"]), _decode_array(form["start"]), _dtype(form["dtype"]))
     elif kind == "MultiBinary":
-        n = form["n"]
-        space = spaces.MultiBinary(n if type(n) is int else [int(k) for k in n])
+        space = _multi_binary(form["n"])
     elif kind == "Dict":
         space = spaces.Dict([(str(key), _decode_space(sub)) for key, sub in form["spaces"]])
         space.sort_keys = bool(form["sort_keys"])
     else:
         raise Unreadable(f"a space of type {kind}")
-    _check_size(space)
     if form["np_random"] is not None:
         space._np_random = _decode_generator(form["np_random"])
     return space
@@ -397,10 +439,28 @@ def _space_dtype(text: Any) -> np.dtype:
     return _dtype(text, kinds="iuf")
 
 
-def _check_size(space: spaces.Space) -> None:
-    shape = space.shape
-    if shape is not None and math.prod(shape) > MAX_SPACE_SIZE:
-        raise ValueError(f"a space of shape {shape}")
+def _discrete(n: Any, start: Any, dtype: np.dtype) -> spaces.Discrete:
+    """A Discrete space, its ``n`` categories counted first (a policy allocates one output each)."""
+    categories = _int(n)
+    _charge(categories, f"Discrete n={categories}")
+    return spaces.Discrete(categories, start=_int(start), dtype=dtype)
+
+
+def _multi_discrete(nvec: np.ndarray, start: np.ndarray | None, dtype: np.dtype | None) -> spaces.MultiDiscrete:
+    """A MultiDiscrete space (its arrays counted already, by their shape), its categories counted."""
+    categories = int(np.sum(nvec, dtype=np.float64)) if nvec.size else 0
+    _charge(categories, f"a MultiDiscrete of {categories} categories (the sum of nvec)")
+    if dtype is None:
+        return spaces.MultiDiscrete(nvec, start=start)
+    return spaces.MultiDiscrete(nvec, dtype=dtype, start=start)
+
+
+def _multi_binary(n: Any) -> spaces.MultiBinary:
+    """A MultiBinary space (``n``: a count or a shape), its elements counted first."""
+    if type(n) is int:
+        _shape([n])
+        return spaces.MultiBinary(n)
+    return spaces.MultiBinary(list(_shape([_int(k) for k in n])))
 
 
 def _decode_schedule(form: Mapping[str, Any], classes: tuple[type, ...]) -> Any:
@@ -510,33 +570,36 @@ def space_from_readable(item: Mapping[str, Any]) -> ReadSpace:
     if not type_name.startswith(("gymnasium.spaces.", "gym.spaces.")):
         raise Unreadable(f"a space of type {type_name}")
     try:
-        if name == "Box":
-            shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
-            low = _bound(str(item["low"]), item.get("low_repr"), dtype, shape)
-            high = _bound(str(item["high"]), item.get("high_repr"), dtype, shape)
-            return _box(low, high, shape, dtype, (str(item["low"]), str(item["high"])), short=False)
-        if name == "Discrete":
-            dtype = _space_dtype(item.get("dtype", "int64"))
-            discrete = spaces.Discrete(_int(item["n"]), start=_int(item.get("start", 0)), dtype=dtype)
-            return ReadSpace(discrete, True, "Discrete")
-        if name == "MultiDiscrete":
-            shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
-            nvec, nvec_exact = _parse_array(str(item["nvec"]), dtype, shape)
-            start, start_exact = _parse_array(str(item["start"]), dtype, shape)
-            if nvec is None or start is None:
-                return ReadSpace(None, False, "MultiDiscrete", shape, dtype)
-            space = spaces.MultiDiscrete(nvec, dtype=dtype, start=start)
-            return ReadSpace(space, nvec_exact and start_exact, "MultiDiscrete", shape, dtype)
-        if name == "MultiBinary":
-            n = item["n"]
-            return ReadSpace(spaces.MultiBinary(n if type(n) is int else [_int(k) for k in n]), True, "MultiBinary")
-        if name == "Dict":
-            parts = _SpaceText(str(item["spaces"])).mapping()
-            return _dict_space(parts, sort_keys=bool(item.get("sort_keys", True)))
-    except Unreadable:
+        with _space_budget():
+            return _readable_space(name, type_name, item)
+    except (Unreadable, SpaceTooLarge):
         raise
     except (KeyError, TypeError, ValueError, OverflowError, IndexError, SyntaxError, RecursionError) as error:
         raise Unreadable(f"a {name} space whose fields cannot be read ({type(error).__name__}: {error})") from None
+
+
+def _readable_space(name: str, type_name: str, item: Mapping[str, Any]) -> ReadSpace:
+    if name == "Box":
+        shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
+        low = _bound(str(item["low"]), item.get("low_repr"), dtype, shape)
+        high = _bound(str(item["high"]), item.get("high_repr"), dtype, shape)
+        return _box(low, high, shape, dtype, (str(item["low"]), str(item["high"])), short=False)
+    if name == "Discrete":
+        dtype = _space_dtype(item.get("dtype", "int64"))
+        return ReadSpace(_discrete(item["n"], item.get("start", 0), dtype), True, "Discrete")
+    if name == "MultiDiscrete":
+        shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
+        nvec, nvec_exact = _parse_array(str(item["nvec"]), dtype, shape)
+        start, start_exact = _parse_array(str(item["start"]), dtype, shape)
+        if nvec is None or start is None:
+            return ReadSpace(None, False, "MultiDiscrete", shape, dtype)
+        space = _multi_discrete(nvec, start, dtype)
+        return ReadSpace(space, nvec_exact and start_exact, "MultiDiscrete", shape, dtype)
+    if name == "MultiBinary":
+        return ReadSpace(_multi_binary(item["n"]), True, "MultiBinary")
+    if name == "Dict":
+        parts = _SpaceText(str(item["spaces"])).mapping()
+        return _dict_space(parts, sort_keys=bool(item.get("sort_keys", True)))
     raise Unreadable(f"a space of type {type_name}")
 
 
@@ -637,10 +700,19 @@ def _parse_number(token: str, dtype: np.dtype) -> tuple[Any, bool]:
     return nearest, False
 
 
-def _shape(value: Any) -> tuple[int, ...]:
-    shape = tuple(int(n) for n in value)
-    if any(n < 0 for n in shape) or math.prod(shape) > MAX_SPACE_SIZE:
-        raise ValueError(f"a space of shape {shape}")
+def _shape(value: Any, *, charge: bool = True) -> tuple[int, ...]:
+    """A shape read from a file; with ``charge``, its elements are counted against the space's budget (before
+    anything of that shape is allocated). An array of more than :data:`MAX_SPACE_SIZE` is refused either way.
+
+    :raises SpaceTooLarge: past the budget
+    """
+    shape = tuple(_int(n) for n in value)
+    if any(n < 0 for n in shape):
+        raise ValueError(f"a negative shape {shape}")
+    if charge:
+        _charge(math.prod(shape), f"shape {shape}")
+    if math.prod(shape) > MAX_SPACE_SIZE:
+        raise SpaceTooLarge(f"an array of shape {shape}: more than the {MAX_SPACE_SIZE} (10**8) elements allowed")
     return shape
 
 
@@ -707,20 +779,21 @@ class _SpaceText:
                 _parse_short(low, dtype, shape), _parse_short(high, dtype, shape), shape, dtype, bounds, short=True
             )
         if name == "Discrete":
-            n = int(self._argument())
+            n = self._argument()
             options = self._options()
             dtype = _space_dtype(options.get("dtype", "int64"))
-            return ReadSpace(spaces.Discrete(n, start=int(options.get("start", 0)), dtype=dtype), True, "Discrete")
+            return ReadSpace(_discrete(n, options.get("start", 0), dtype), True, "Discrete")
         if name == "MultiDiscrete":
             nvec = np.array(_int_literal(self._argument()))
+            _charge(nvec.size, f"shape {nvec.shape}")
             options = self._options()
             start = None if "start" not in options else np.array(_int_literal(options["start"]))
-            space = spaces.MultiDiscrete(nvec, start=start)
+            space = _multi_discrete(nvec, start, None)
             return ReadSpace(space, False, "MultiDiscrete", space.shape)  # its repr leaves out the dtype
         if name == "MultiBinary":
             n = _int_literal(self._argument())
             self._expect(")")
-            return ReadSpace(spaces.MultiBinary(n if type(n) is int else list(n)), True, "MultiBinary")
+            return ReadSpace(_multi_binary(n), True, "MultiBinary")
         raise Unreadable(f"a space of type {name} in a Dict space")
 
     def _options(self) -> dict[str, str]:
@@ -910,6 +983,7 @@ def class_object_from_readable(item: Mapping[str, Any], classes: Iterable[type] 
 __all__ = [
     "JSON_FORM_VERSION",
     "ReadSpace",
+    "SpaceTooLarge",
     "Unreadable",
     "class_name",
     "class_object_from_readable",
