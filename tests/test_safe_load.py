@@ -948,3 +948,23 @@ def test_spaces_up_to_the_limit_are_rebuilt():
     assert read.space["b"].n == 5 * 10**7
     assert serialization.MAX_SPACE_SIZE == 10**8
 
+
+# --- RL Zoo's optimizer and schedule ------------------------------------------------------------------------------
+
+
+def test_rmsprop_tf_like_of_rl_zoos_atari_configs_loads_safely(tmp_path, capsys):
+    from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
+
+    # RL Zoo's a2c.yml for Atari: policy_kwargs "dict(optimizer_class=RMSpropTFLike, optimizer_kwargs=dict(eps=1e-5))"
+    policy_kwargs = {"optimizer_class": RMSpropTFLike, "optimizer_kwargs": {"eps": 1e-5}, "net_arch": [8]}
+    sb3.A2C("MlpPolicy", "CartPole-v1", n_steps=8, policy_kwargs=policy_kwargs).learn(16).save(tmp_path / "sb3.zip")
+    A2C("MlpPolicy", "CartPole-v1", n_steps=8, policy_kwargs=policy_kwargs).learn(16).save(tmp_path / "own.zip")
+    for path, algo_class in ((tmp_path / "sb3.zip", sb3.A2C), (tmp_path / "own.zip", A2C)):
+        safe = load_model(algo_class, path)
+        assert safe.policy_kwargs["optimizer_class"] is RMSpropTFLike
+        assert type(safe.policy.optimizer) is RMSpropTFLike
+        assert safe.policy.optimizer.defaults["eps"] == 1e-5
+        trusted = load_model(algo_class, path, trust_pickles=True)
+        observations = sample_observations(safe.observation_space)
+        np.testing.assert_array_equal(predicted(safe, observations), predicted(trusted, observations))
+    assert main(["eval", str(tmp_path / "sb3.zip"), "--env", "CartPole-v1", "--n-episodes", "1"]) == 0

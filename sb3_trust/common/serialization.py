@@ -17,8 +17,8 @@ reads these values in one of two ways, neither of which runs code from the file:
 
 Classes are never imported by a name read from a file: they are looked up among those registered with
 :func:`register_safe_classes` (SB3's, sb3-contrib's and sb3-trust's policies, SB3's rollout buffers and
-feature extractors, ``torch.nn`` activations and ``torch.optim`` optimizers) and those a caller adds for one
-load (an algorithm's ``policy_aliases``).
+feature extractors, ``torch.nn`` activations, ``torch.optim`` optimizers and SB3's ``RMSpropTFLike``) and
+those a caller adds for one load (an algorithm's ``policy_aliases``).
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ from gymnasium import spaces
 from gymnasium.spaces.box import array_short_repr
 from stable_baselines3.common import buffers, policies, torch_layers
 from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
 from torch import nn, optim
 
@@ -180,6 +181,8 @@ register_safe_classes(
     nn.Identity,
     *_own_classes(nn.modules.activation, nn.Module),
     *[cls for cls in vars(optim).values() if isinstance(cls, type) and issubclass(cls, optim.Optimizer)],
+    # SB3's port of TensorFlow's RMSprop, the optimizer of RL Zoo's A2C configs for Atari
+    RMSpropTFLike,
 )
 # classes whose instances are rebuilt from their attributes (``__new__``, then the attributes): plain state
 _STATE_CLASSES: dict[str, type[Any]] = {class_name(RunningMeanStd): RunningMeanStd}
