@@ -59,7 +59,7 @@ from sb3_trust.common.checkpoints import (
 )
 from sb3_trust.common.model_zip import check_model_zip, read_model_zip
 from sb3_trust.common.model_zip import detect_algorithm as _detect_algorithm
-from sb3_trust.common.safe_load import env_spaces_for
+from sb3_trust.common.safe_load import env_spaces_for, evaluation_placeholders
 from sb3_trust.common.validation import check_rollout_size
 from sb3_trust.common.vec_env import LeanDummyVecEnv
 from sb3_trust.config import (
@@ -1008,8 +1008,9 @@ def evaluate_zip(
     The algorithm is told from the zip (``algo`` must agree with it; it is needed only when the zip does not
     tell), the environment defaults to the one in ``config.yml`` beside the zip (or in the run folder of a
     checkpoint). The zip is read without unpickling anything (:mod:`sb3_trust.common.safe_load`; spaces that SB3
-    writes only in part are taken from the environment, checked against the zip); ``trust_pickles=True``
-    loads it as SB3 does, for a trusted zip that needs it (a custom policy class, a callable schedule).
+    writes only in part are taken from the environment, checked against the zip; a schedule it cannot read, a
+    function, is replaced by a constant, as evaluation never calls it); ``trust_pickles=True`` loads it as SB3
+    does, for a trusted zip that needs it (a custom policy class).
 
     :raises BadInput: for a missing or foreign file, an algorithm other than ``algo``, an unknown environment,
         or an environment whose spaces differ from the model's
@@ -1037,11 +1038,12 @@ def evaluate_zip(
     try:
         # loaded without the env: SB3's load(env=...) would reseed it with the model's training seed
         try:
-            # the env's spaces stand in for those the zip writes only in part (checked to print as it does)
-            spaces_of_env = None if trust_pickles else env_spaces_for(path, env, ALGORITHMS[algo]) or None
-            model = ALGORITHMS[algo].load(
-                path, device=device, custom_objects=spaces_of_env, trust_pickles=trust_pickles
-            )
+            # the env's spaces stand in for those the zip writes only in part (checked to print as it does), and
+            # constants for the schedules the safe path cannot read (evaluation calls none)
+            stand_ins = None
+            if not trust_pickles:
+                stand_ins = {**env_spaces_for(path, env, ALGORITHMS[algo]), **evaluation_placeholders(path)} or None
+            model = ALGORITHMS[algo].load(path, device=device, custom_objects=stand_ins, trust_pickles=trust_pickles)
         except ValueError as error:  # the zip fails load's checks (an incompatible version...)
             raise BadInput(str(error)) from error
         # A zip that passes those checks but holds junk (in its data's values, say) fails in SB3's or torch's

@@ -237,12 +237,16 @@ def test_a_malicious_zip_loaded_in_python_runs_nothing(victim, tmp_path, case):
         assert marker.exists()
 
 
+# eval calls no schedule: one it cannot read (the payload alone) is replaced by a constant, never unpickled
+EVALUATED = {"clip_range alone": None}
+
+
 @pytest.mark.parametrize("case", list(MALICIOUS))
 def test_a_malicious_zip_evaluated_runs_nothing(victim, tmp_path, capsys, case):
     marker = tmp_path / "marker"
     path = make_malicious(victim, tmp_path / "malicious.zip", case, marker)
     status = main(["eval", str(path), "--env", "CartPole-v1", "--n-episodes", "1", "--json"])
-    one_line_or_success(status, capsys.readouterr().err, MALICIOUS[case])
+    one_line_or_success(status, capsys.readouterr().err, EVALUATED.get(case, MALICIOUS[case]))
     assert not marker.exists()
 
 
@@ -592,15 +596,36 @@ def test_a_callable_schedule_needs_trust_pickles_or_custom_objects(tmp_path, cap
     (tmp_path / "config.yml").write_text("CartPole-v1:\n  n_steps: 16\n")
     with pytest.raises(SafeLoadError, match=r"its 'learning_rate' cannot be read .*: it is a function"):
         PPO.load(tmp_path / "model.zip")
-    assert main(["eval", str(tmp_path / "model.zip"), "--n-episodes", "1"]) == 2
-    err = capsys.readouterr().err
-    assert len(err.splitlines()) == 1
-    assert "--trust-pickles" in err
-    assert main(["eval", str(tmp_path / "model.zip"), "--n-episodes", "1", "--trust-pickles", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["n_episodes"] == 1
     assert PPO.load(tmp_path / "model.zip", trust_pickles=True).learning_rate(0.5) == 1.5e-4
     # SB3's way of replacing a saved item without reading it works on the safe path
     assert PPO.load(tmp_path / "model.zip", custom_objects={"learning_rate": 1e-3}).lr_schedule(0.5) == 1e-3
+    # eval needs no schedule: it stands a constant in for the function, and evaluates as SB3's load would
+    argv = ["eval", str(tmp_path / "model.zip"), "--n-episodes", "2", "--seed", "3", "--json"]
+    assert main(argv) == 0
+    safe = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--trust-pickles"]) == 0
+    assert safe == json.loads(capsys.readouterr().out)
+
+
+def test_eval_of_an_sb3_zip_with_lambda_schedules_unpickles_nothing(tmp_path, capsys, monkeypatch):
+    from stable_baselines3.common.utils import ConstantSchedule
+
+    from sb3_trust.common.safe_load import evaluation_placeholders
+
+    schedules = {"learning_rate": lambda progress: 3e-4 * progress, "clip_range": lambda progress: 0.2 * progress}
+    sb3.PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, **schedules).save(tmp_path / "sb3.zip")
+    placeholders = evaluation_placeholders(tmp_path / "sb3.zip")
+    assert sorted(placeholders) == ["clip_range", "learning_rate"]
+    assert all(type(value) is ConstantSchedule and value(1.0) == 0.0 for value in placeholders.values())
+    argv = ["eval", str(tmp_path / "sb3.zip"), "--env", "CartPole-v1", "--n-episodes", "2", "--seed", "5", "--json"]
+    with unpickling_refused(monkeypatch):
+        assert main(argv) == 0
+    safe = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--trust-pickles"]) == 0
+    assert safe == json.loads(capsys.readouterr().out)
+    # load() in Python still refuses the function, with the opt-out
+    with pytest.raises(SafeLoadError, match="its 'clip_range' cannot be read without unpickling it"):
+        load_model(sb3.PPO, tmp_path / "sb3.zip", custom_objects={"learning_rate": 0.0})
 
 
 def test_any_base_algorithm_loads_safely(tmp_path):
@@ -968,3 +993,33 @@ def test_rmsprop_tf_like_of_rl_zoos_atari_configs_loads_safely(tmp_path, capsys)
         observations = sample_observations(safe.observation_space)
         np.testing.assert_array_equal(predicted(safe, observations), predicted(trusted, observations))
     assert main(["eval", str(tmp_path / "sb3.zip"), "--env", "CartPole-v1", "--n-episodes", "1"]) == 0
+
+
+def test_rl_zoos_simple_linear_schedule_is_read_from_its_fields(tmp_path):
+    from rl_zoo3.utils import SimpleLinearSchedule as ZooSchedule
+
+    # RL Zoo's lin_3e-4 and lin_0.2: progress_remaining * initial_value
+    schedules = {"learning_rate": ZooSchedule(3e-4), "clip_range": ZooSchedule(0.2)}
+    sb3.PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, **schedules).save(tmp_path / "sb3.zip")
+    PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, **schedules).save(tmp_path / "own.zip")
+    data = json.loads(read_entries(tmp_path / "sb3.zip")["data"])
+    # what SB3 writes beside the pickles: the object's field, and the repr inside FloatSchedule
+    assert data["learning_rate"]["initial_value"] == 3e-4
+    assert data["clip_range"]["value_schedule"] == "SimpleLinearSchedule(initial_value=0.2)"
+    for path, algo_class in ((tmp_path / "sb3.zip", sb3.PPO), (tmp_path / "own.zip", PPO)):
+        safe = load_model(algo_class, path)
+        assert type(safe.learning_rate) is serialization.SimpleLinearSchedule
+        assert repr(safe.learning_rate) == "SimpleLinearSchedule(initial_value=0.0003)"
+        # 0.5 * 3e-4 and 0.25 * 0.2: halving and quartering are exact in floats
+        assert safe.learning_rate(0.5) == 1.5e-4
+        assert safe.lr_schedule(0.5) == 1.5e-4
+        assert safe.clip_range(0.25) == 0.05
+        trusted = load_model(algo_class, path, trust_pickles=True)
+        assert type(trusted.learning_rate) is ZooSchedule
+        for progress in (1.0, 0.7, 0.3, 0.0):
+            assert safe.lr_schedule(progress) == trusted.lr_schedule(progress)
+            assert safe.clip_range(progress) == trusted.clip_range(progress)
+    # the stand-in saved again by sb3-trust: its JSON form round-trips it
+    restored = from_json_form(json.loads(json.dumps(to_json_form(serialization.SimpleLinearSchedule(7e-4)))))
+    assert type(restored) is serialization.SimpleLinearSchedule
+    assert restored.initial_value == 7e-4

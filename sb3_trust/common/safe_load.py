@@ -10,10 +10,11 @@ read without pickle (:mod:`sb3_trust.common.serialization`):
   (written by :meth:`SafeLoadMixin.save`, and bound to the item by a digest of its pickle), else from the
   readable fields SB3 writes beside the pickle: the policy class and rollout buffer class from an allowlist,
   by module and method names; spaces from their fields, exactly, or from the ``env`` passed in (checked to
-  print as the zip's fields do) where SB3 prints them in part; schedules from ``ConstantSchedule(val=...)``
-  or ``LinearSchedule(...)``; ``policy_kwargs`` with classes by allowlisted name. A zip written elsewhere
-  loses only what SB3 rebuilds anyway: its last observation (the env is reset before training, as SB3's
-  ``load`` does with an env) and its episode-info buffers;
+  print as the zip's fields do) where SB3 prints them in part; schedules from ``ConstantSchedule(val=...)``,
+  ``LinearSchedule(...)`` or RL Zoo's ``SimpleLinearSchedule(initial_value=...)``; ``policy_kwargs`` with
+  classes by allowlisted name. A zip written elsewhere loses only what SB3 rebuilds anyway: its last
+  observation (the env is reset before training, as SB3's ``load`` does with an env) and its episode-info
+  buffers;
 - the tensors (``policy.pth``, the optimizer states, ``pytorch_variables.pth``) with
   ``torch.load(weights_only=True)``;
 - ``custom_objects`` replace items by name, as in SB3, without reading them.
@@ -56,7 +57,7 @@ import pathlib
 import re
 import warnings
 import zipfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, TypeVar
 
 import torch as th
@@ -78,6 +79,7 @@ from sb3_trust.common.messages import first_line
 from sb3_trust.common.model_zip import read_model_zip, resolve_model_path
 from sb3_trust.common.serialization import (
     JSON_FORM_VERSION,
+    SIMPLE_LINEAR_SCHEDULES,
     ReadSpace,
     SpaceTooLarge,
     Unreadable,
@@ -101,7 +103,10 @@ TRANSIENT_KEYS = ("_last_obs", "_last_original_obs", "_last_episode_starts", "ep
 # schedules that _setup_model rebuilds from the attribute named here
 DERIVED_KEYS = {"lr_schedule": "learning_rate", "critic_lr_schedule": "critic_learning_rate"}
 _SCHEDULE_TYPES = {class_name(kind) for kind in (FloatSchedule, ConstantSchedule, LinearSchedule)} | {"function"}
+_SCHEDULE_TYPES |= set(SIMPLE_LINEAR_SCHEDULES)
 _FUNCTION_TYPES = ("function", "method", "functools.partial")
+# the schedules that training calls and acting does not (with those DERIVED_KEYS rebuilds from them)
+TRAINING_SCHEDULES = ("learning_rate", "clip_range", "clip_range_vf", "critic_learning_rate")
 
 SelfSafeLoad = TypeVar("SelfSafeLoad", bound="SafeLoadMixin")
 SelfAlgorithm = TypeVar("SelfAlgorithm", bound=BaseAlgorithm)
@@ -411,6 +416,23 @@ def safe_load(
     return model
 
 
+def _zip_items(path: str | pathlib.Path) -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """The zip's label, its ``data`` (JSON, not unpickled) and the items of its JSON form entry."""
+    raw, label = _source(path)
+    data_json, _ = read_model_zip(io.BytesIO(raw), name=label)
+    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+        json_items = _safe_items(archive, label)
+    return label, data_json, json_items
+
+
+def _pickled_items(data_json: Mapping[str, Any], keys: Iterable[str]) -> Iterator[tuple[str, Mapping[str, Any]]]:
+    """``(key, item)`` of the items of ``keys`` that SB3 pickled into ``data``."""
+    for key in keys:
+        item = data_json.get(key)
+        if isinstance(item, dict) and ":serialized:" in item:
+            yield key, item
+
+
 def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseAlgorithm]) -> dict[str, spaces.Space]:
     """The spaces of ``env`` for the zip's spaces that the safe loader cannot read exactly on their own, checked
     to print as the zip's readable fields do, as ``custom_objects`` for ``load(path, custom_objects=...)``:
@@ -419,16 +441,10 @@ def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseA
 
     :raises ValueError: if a space of ``env`` does not match the zip's, or the zip is not a model zip
     """
-    raw, label = _source(path)
-    data_json, _ = read_model_zip(io.BytesIO(raw), name=label)
-    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
-        json_items = _safe_items(archive, label)
+    label, data_json, json_items = _zip_items(path)
     wrapped = algo_class._wrap_env(env, 0)
     found: dict[str, spaces.Space] = {}
-    for key in SPACE_KEYS:
-        item = data_json.get(key)
-        if not (isinstance(item, dict) and ":serialized:" in item):
-            continue
+    for key, item in _pickled_items(data_json, SPACE_KEYS):
         try:
             read_item(key, item, json_items.get(key))
         except SpaceTooLarge as problem:
@@ -440,6 +456,25 @@ def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseA
                 raise ValueError(f"{label}: {mismatch}") from None
         except Unreadable:
             continue  # not a space that the env can stand in for: load says what it is
+    return found
+
+
+def evaluation_placeholders(path: str | pathlib.Path) -> dict[str, Any]:
+    """``custom_objects`` for loading a model only to act (``predict``, ``sb3-trust eval``): a constant
+    ``ConstantSchedule(0.0)`` in place of each schedule of :data:`TRAINING_SCHEDULES` that the safe loader cannot
+    read without unpickling (a function, a schedule object of another library), as RL Zoo's ``enjoy`` does.
+    Acting never calls them; a model loaded so trains with a learning rate (and clip range) of 0. Empty when
+    every schedule can be read.
+
+    :raises ValueError: if the zip is not a model zip
+    """
+    _, data_json, json_items = _zip_items(path)
+    found: dict[str, Any] = {}
+    for key, item in _pickled_items(data_json, TRAINING_SCHEDULES):
+        try:
+            read_item(key, item, json_items.get(key))
+        except Unreadable:
+            found[key] = ConstantSchedule(0.0)
     return found
 
 
@@ -557,6 +592,7 @@ __all__ = [
     "SafeLoadMixin",
     "add_json_form",
     "env_spaces_for",
+    "evaluation_placeholders",
     "load_model",
     "read_data",
     "read_item",

@@ -103,6 +103,31 @@ def _charge(count: int, what: str) -> None:
         budget[0] = total
 
 
+class SimpleLinearSchedule:
+    """RL Zoo's ``SimpleLinearSchedule`` (``rl_zoo3.utils``, RL Zoo's ``lin_<value>`` schedules), as the safe
+    loader rebuilds it from a zip without importing RL Zoo: ``progress_remaining * initial_value``, with RL Zoo's
+    repr (which SB3 writes beside the pickle, and which this class reads back)."""
+
+    def __init__(self, initial_value: float | str) -> None:
+        self.initial_value = float(initial_value)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.initial_value
+
+    def __repr__(self) -> str:
+        return f"SimpleLinearSchedule(initial_value={self.initial_value})"
+
+
+# RL Zoo's class and this stand-in for it, by name (RL Zoo is never imported for it)
+SIMPLE_LINEAR_SCHEDULES = ("rl_zoo3.utils.SimpleLinearSchedule", f"{__name__}.SimpleLinearSchedule")
+# the schedules the JSON form and the readable fields hold (SB3's, and RL Zoo's by name)
+_SCHEDULE_CLASSES = (FloatSchedule, ConstantSchedule, LinearSchedule)
+
+
+def _is_schedule(value: Any) -> bool:
+    return type(value) in _SCHEDULE_CLASSES or class_name(type(value)) in SIMPLE_LINEAR_SCHEDULES
+
+
 # --- the allowlist of classes ------------------------------------------------------------------------------
 
 _SAFE_CLASSES: dict[str, type] = {}
@@ -229,7 +254,7 @@ def _encode(value: Any, classes: tuple[type, ...]) -> dict[str, Any]:
         return {"class": name}
     if isinstance(value, spaces.Space):
         return {"space": _encode_space(value)}
-    if kind in (FloatSchedule, ConstantSchedule, LinearSchedule):
+    if _is_schedule(value):
         return {"schedule": _encode_schedule(value, classes)}
     if kind is np.random.Generator:
         return {"generator": _encode_generator(value)}
@@ -307,9 +332,11 @@ def _encode_space(space: spaces.Space) -> dict[str, Any]:
 def _encode_schedule(schedule: Any, classes: tuple[type, ...]) -> dict[str, Any]:
     if type(schedule) is FloatSchedule:
         inner = schedule.value_schedule
-        if type(inner) not in (ConstantSchedule, LinearSchedule):
+        if type(inner) is FloatSchedule or not _is_schedule(inner):
             raise Unreadable(f"a schedule wrapping {_describe(inner)}")
         return {"type": "FloatSchedule", "value_schedule": _encode_schedule(inner, classes)}
+    if class_name(type(schedule)) in SIMPLE_LINEAR_SCHEDULES:
+        return {"type": "SimpleLinearSchedule", "initial_value": _encode(float(schedule.initial_value), classes)}
     if type(schedule) is ConstantSchedule:
         return {"type": "ConstantSchedule", "val": _encode(schedule.val, classes)}
     return {
@@ -475,6 +502,8 @@ def _decode_schedule(form: Mapping[str, Any], classes: tuple[type, ...]) -> Any:
     if kind == "LinearSchedule":
         start, end, fraction = (_number(_decode(form[name], classes)) for name in ("start", "end", "end_fraction"))
         return LinearSchedule(start, end, fraction)
+    if kind == "SimpleLinearSchedule":
+        return SimpleLinearSchedule(_number(_decode(form["initial_value"], classes)))
     raise ValueError(f"unknown schedule {kind!r}")
 
 
@@ -863,7 +892,7 @@ class _SpaceText:
 
 def schedule_from_readable(item: Mapping[str, Any]) -> Any:
     """A schedule from SB3's readable fields: a ``FloatSchedule`` (its ``value_schedule`` repr), a
-    ``ConstantSchedule`` or ``LinearSchedule`` (their number fields).
+    ``ConstantSchedule``, ``LinearSchedule`` or RL Zoo's ``SimpleLinearSchedule`` (their number fields).
 
     :raises Unreadable: for a function or any other callable, whose code only the pickle holds
     """
@@ -876,6 +905,8 @@ def schedule_from_readable(item: Mapping[str, Any]) -> Any:
         if kind == class_name(LinearSchedule):
             start, end, fraction = (_readable_number(item[name]) for name in ("start", "end", "end_fraction"))
             return LinearSchedule(start, end, fraction)
+        if kind in SIMPLE_LINEAR_SCHEDULES:
+            return SimpleLinearSchedule(_readable_number(item["initial_value"]))
     except (KeyError, TypeError, ValueError, SyntaxError, RecursionError) as error:
         raise Unreadable(f"a {kind.rpartition('.')[2]} whose fields cannot be read ({error})") from None
     if kind in ("builtins.function", "function"):
@@ -884,7 +915,8 @@ def schedule_from_readable(item: Mapping[str, Any]) -> Any:
 
 
 def _schedule_from_repr(text: str) -> Any:
-    """``ConstantSchedule(val=0.2)`` or ``LinearSchedule(start=..., end=..., end_fraction=...)``."""
+    """``ConstantSchedule(val=0.2)``, ``LinearSchedule(start=..., end=..., end_fraction=...)`` or RL Zoo's
+    ``SimpleLinearSchedule(initial_value=...)``."""
     if text.startswith("<function"):
         raise Unreadable("a function (a callable schedule, whose code only the pickle holds)")
     node = ast.parse(text, mode="eval").body
@@ -895,6 +927,8 @@ def _schedule_from_repr(text: str) -> Any:
         return ConstantSchedule(arguments["val"])
     if node.func.id == "LinearSchedule" and set(arguments) == {"start", "end", "end_fraction"}:
         return LinearSchedule(arguments["start"], arguments["end"], arguments["end_fraction"])
+    if node.func.id == "SimpleLinearSchedule" and set(arguments) == {"initial_value"}:
+        return SimpleLinearSchedule(arguments["initial_value"])
     raise Unreadable(f"a schedule written as {text[:60]!r}")
 
 
@@ -985,7 +1019,9 @@ def class_object_from_readable(item: Mapping[str, Any], classes: Iterable[type] 
 
 __all__ = [
     "JSON_FORM_VERSION",
+    "SIMPLE_LINEAR_SCHEDULES",
     "ReadSpace",
+    "SimpleLinearSchedule",
     "SpaceTooLarge",
     "Unreadable",
     "class_name",
