@@ -48,6 +48,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from sb3_trust.a2c import A2C
 from sb3_trust.a3c import A3C
 from sb3_trust.common.checkpoints import (
+    DAMAGED_STATE,
     ResumableCheckpointCallback,
     TrainingInterrupted,
     atomic_write_bytes,
@@ -526,6 +527,16 @@ def resume(
     recorded = settings.get("run")
     if not isinstance(recorded, dict):
         raise BadInput(f"--resume {folder}: {path} was not written by 'sb3-trust train' (no run settings)")
+    if not (
+        recorded.get("algo") in ALGORITHMS
+        and (recorded.get("seed") is None or type(recorded.get("seed")) is int)
+        and recorded.get("vec_env") in VEC_ENVS
+        and (settings.get("n_eval_episodes") is None or type(settings.get("n_eval_episodes")) is int)
+    ):
+        raise BadInput(
+            f"--resume {folder}: {path}: {DAMAGED_STATE}: its run settings are not those 'sb3-trust train' writes "
+            f"(algo, seed, vec_env, n_eval_episodes: {str(recorded)[:80]})"
+        )
     run = _recorded_run(
         folder, algo=recorded["algo"], seed=recorded["seed"], vec_env=recorded["vec_env"], trust_pickles=trust_pickles
     )

@@ -46,6 +46,7 @@ from sb3_trust.common.checkpoints import (
     read_checkpoint_state,
     restore_vec_normalize,
     rng_state,
+    save_checkpoint,
 )
 from sb3_trust.common.safe_load import SAFE_DATA_ENTRY, SafeLoadError
 
@@ -809,3 +810,99 @@ def test_bad_resume_input(run_folder_without_checkpoint, capsys, case):
     assert captured.out == ""
     assert sorted(path.name for path in tmp.iterdir()) == ["run"]  # nothing written
     assert sorted(path.name for path in run.iterdir()) == ["config.yml"]
+
+
+# --- a damaged state entry: one line, never a traceback ---------------------------------------------------------
+
+
+def with_state(path: Path, change: Callable[[dict[str, Any]], Any] | bytes) -> Path:
+    """``path`` with its state entry changed in place (``change`` edits the JSON), or replaced by bytes."""
+    with zipfile.ZipFile(path) as archive:
+        entries = {name: archive.read(name) for name in archive.namelist()}
+    if isinstance(change, bytes):
+        entries[STATE_ENTRY] = change
+    else:
+        state = json.loads(entries[STATE_ENTRY])
+        change(state)
+        entries[STATE_ENTRY] = json.dumps(state).encode()
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, content in entries.items():
+            archive.writestr(name, content)
+    return path
+
+
+def _set(key: str, value: Any) -> Callable[[dict[str, Any]], None]:
+    return lambda state: state.update({key: value})
+
+
+def _set_rng(key: str, value: Any) -> Callable[[dict[str, Any]], None]:
+    return lambda state: state["rng"].update({key: value})
+
+
+def _cut_numpy_keys(state: dict[str, Any]) -> None:
+    state["rng"]["numpy"][1] = state["rng"]["numpy"][1][:100]  # MT19937 has 624 keys
+
+
+DAMAGED_STATES: dict[str, tuple[Callable[[dict[str, Any]], Any] | None, str]] = {
+    "truncated": (None, "its sb3_trust_checkpoint.json entry is not JSON ("),
+    "num_timesteps a string": (_set("num_timesteps", "many"), "its num_timesteps is 'many', not a count of steps"),
+    "total_timesteps negative": (_set("total_timesteps", -1), "its total_timesteps is '-1', not a count of steps"),
+    "rng missing": (_set("rng", None), "it holds no states of the random generators ('rng')"),
+    "python state garbled": (_set_rng("python", [3, "x", None]), "its 'rng' 'python' entry is not a state of"),
+    "numpy state garbled": (_set_rng("numpy", {"a": 1}), "its 'rng' 'numpy' entry is not a state of NumPy's"),
+    "torch state a number": (_set_rng("torch", 5), "its 'rng' 'torch' or 'cuda' entry is not a text"),
+    "logger values garbled": (_set("logger_values", {"train/loss": 0.5}), "its logger_values are not [value, "),
+    "metadata a list": (_set("metadata", [1, 2]), "its metadata is not a mapping"),
+    # of the right types, but not a state: found when restored
+    "numpy keys cut short": (_cut_numpy_keys, "its random generators' states cannot be restored ("),
+    "torch state not base64": (_set_rng("torch", "&&&"), "its random generators' states cannot be restored ("),
+}
+
+
+@pytest.mark.parametrize("case", list(DAMAGED_STATES))
+def test_a_damaged_state_entry_is_one_line(tmp_path, case):
+    change, expected = DAMAGED_STATES[case]
+    model = small_ppo()
+    model.learn(ROLLOUT)
+    path = save_checkpoint(model, tmp_path)
+    if change is None:
+        with zipfile.ZipFile(path) as archive:
+            text = archive.read(STATE_ENTRY)
+        with_state(path, text[: len(text) // 2])
+    else:
+        with_state(path, change)
+    with pytest.raises(ValueError, match="damaged checkpoint state") as raised:
+        load_checkpoint(path, env=cartpole())
+    message = str(raised.value)
+    assert message.startswith(f"{path}: damaged checkpoint state: {expected}"), message
+    assert "\n" not in message
+
+
+def test_resume_of_a_run_with_damaged_state_entries_exits_2(tmp_path, capsys):
+    folder = tmp_path / "run"
+    assert main(tiny_run(2 * ROLLOUT, folder, "--checkpoint-every", str(ROLLOUT))) == 0
+    for name in ("model.zip", "evaluation.json"):
+        (folder / name).unlink()
+    checkpoints = [path for _, path in list_checkpoints(folder / "checkpoints")]  # by step
+    assert [path.name for path in checkpoints] == ["checkpoint_64_steps.zip", "checkpoint_128_steps.zip"]
+    capsys.readouterr()
+    # the run settings garbled in every checkpoint: --resume names the problem in one line
+    for path in checkpoints:
+        with_state(path, lambda state: state["metadata"]["run"].update(algo=7))
+    assert main(["train", "--resume", str(folder), "--no-progress-bar"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1, err
+    assert f"{checkpoints[-1]}: damaged checkpoint state: its run settings are not those" in err
+    assert "Traceback" not in err
+    # the generators' states garbled in every checkpoint: each is skipped with a note, then one error line
+    for path in checkpoints:
+        with_state(path, _set_rng("python", "garbled"))
+    assert main(["train", "--resume", str(folder), "--no-progress-bar"]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[:2] == [
+        f"sb3-trust: skipping checkpoint {path}: {path}: damaged checkpoint state: its 'rng' 'python' entry is not "
+        "a state of Python's generator"
+        for path in reversed(checkpoints)
+    ]
+    assert len(lines) == 3
+    assert lines[2].startswith(f"sb3-trust: error: --resume {folder}: no complete checkpoint in ")

@@ -40,6 +40,7 @@ environment starts a new episode, and a run resumed twice from the same checkpoi
 from __future__ import annotations
 
 import base64
+import binascii
 import contextlib
 import importlib
 import importlib.metadata
@@ -59,7 +60,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 import torch as th
@@ -70,6 +71,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from sb3_trust.common.messages import first_line
 from sb3_trust.common.model_zip import read_model_zip
 from sb3_trust.common.safe_load import OPT_OUT, SafeLoadError, add_json_form, load_model
 from sb3_trust.common.serialization import Unreadable, from_json_form, to_json_form
@@ -84,6 +86,8 @@ PICKLED_VEC_NORMALIZE_ENTRY = "vec_normalize.pkl"
 CHECKPOINT_NAME = re.compile(r"^checkpoint_(\d+)_steps\.zip$")
 _TEMPORARY_NAME = re.compile(r"^\.(?P<name>.+)\.\d+\.tmp$")
 DAMAGED_SUFFIX = ".damaged"
+# how a state entry that cannot be used is named in the one-line error
+DAMAGED_STATE = "damaged checkpoint state"
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -383,17 +387,65 @@ def read_checkpoint_state(path: str | Path) -> dict[str, Any]:
         try:
             state = json.loads(archive.read(STATE_ENTRY))
         except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
-            raise ValueError(f"{path} is damaged: its {STATE_ENTRY} entry is not JSON") from error
+            raise ValueError(f"{path}: {DAMAGED_STATE}: its {STATE_ENTRY} entry is not JSON ({error})") from None
     if not isinstance(state, dict) or state.get("format") not in READABLE_FORMATS:
         found = state.get("format") if isinstance(state, dict) else None
         raise ValueError(
             f"{path} is a checkpoint of format {found!r}; this sb3-trust reads formats "
             f"{', '.join(map(str, READABLE_FORMATS))}"
         )
+    problem = _state_problem(state)
+    if problem is not None:
+        raise ValueError(f"{path}: {DAMAGED_STATE}: {problem}")
     match = CHECKPOINT_NAME.match(path.name)
     if match is not None and int(match[1]) != state.get("num_timesteps"):
         raise ValueError(f"{path} holds step {state.get('num_timesteps')}, not the step in its name")
     return state
+
+
+def _state_problem(state: Mapping[str, Any]) -> str | None:
+    """What is wrong with the values of a state entry that loading and resuming use, or ``None`` (their
+    types and shapes, as :func:`save_checkpoint` writes them; the generators' states are checked by
+    restoring them)."""
+    for key in ("num_timesteps", "total_timesteps"):
+        value = state.get(key)
+        if type(value) is not int or value < 0:
+            return f"its {key} is {str(value)[:40]!r}, not a count of steps"
+    rng = state.get("rng")
+    if not isinstance(rng, dict):
+        return "it holds no states of the random generators ('rng')"
+    python, numpy = rng.get("python"), rng.get("numpy")
+    if not (_is_list(python, 3) and type(python[0]) is int and _is_list(python[1], None, int)):
+        return "its 'rng' 'python' entry is not a state of Python's generator"
+    if not (_is_list(numpy, 5) and isinstance(numpy[0], str) and _is_list(numpy[1], None, int)):
+        return "its 'rng' 'numpy' entry is not a state of NumPy's generator"
+    if not isinstance(rng.get("torch"), str) or not _is_list(rng.get("cuda", []), None, str):
+        return "its 'rng' 'torch' or 'cuda' entry is not a text of torch's generator state"
+    if not isinstance(rng.get("action_space", {}), dict):
+        return "its 'rng' 'action_space' entry is not a state of NumPy's generator"
+    values = state.get("logger_values") or {}
+    if not isinstance(values, dict) or not all(_is_logger_value(item) for item in values.values()):
+        return "its logger_values are not [value, excluded formats] pairs"
+    if not isinstance(state.get("metadata") or {}, dict):
+        return "its metadata is not a mapping"
+    return None
+
+
+def _is_logger_value(item: Any) -> bool:
+    return (
+        _is_list(item, 2)
+        and type(item[0]) in (bool, int, float, str)
+        and (item[1] is None or _is_list(item[1], None, str))
+    )
+
+
+def _is_list(value: Any, length: int | None, kind: type | None = None) -> TypeGuard[list[Any]]:
+    """``value`` is a list (of ``length`` items, of type ``kind``, where given)."""
+    return (
+        type(value) is list
+        and (length is None or len(value) == length)
+        and (kind is None or all(type(item) is kind for item in value))
+    )
 
 
 def checkpoint_problem(path: str | Path) -> str | None:
@@ -518,7 +570,14 @@ def load_checkpoint(
         env = vec_normalize
     model = load_model(algo_class, path, env=env, device=device, trust_pickles=trust_pickles)
     if env is not None:
-        restore_rng_state(state["rng"], model)
+        try:
+            restore_rng_state(state["rng"], model)
+        # what random.setstate, np.random.set_state, torch.set_rng_state and the bit generator's state setter
+        # raise for states of the right types but wrong values (a length, a key, bytes of another size)
+        except (TypeError, ValueError, KeyError, IndexError, OverflowError, RuntimeError, binascii.Error) as error:
+            raise ValueError(
+                f"{path}: {DAMAGED_STATE}: its random generators' states cannot be restored ({first_line(error)})"
+            ) from None
         if model.seed is not None:
             model.get_env().seed(resume_seed(model.seed, model.num_timesteps))  # type: ignore[union-attr]
     return Checkpoint(
