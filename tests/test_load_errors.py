@@ -245,10 +245,11 @@ def test_eval_exits_2_with_one_line(zips, capsys, case):
 
 def test_first_line_is_the_one_helper_of_every_one_line_error():
     from sb3_trust import config
-    from sb3_trust.common import messages, safe_load
+    from sb3_trust.common import messages, safe_load, serialization
 
     assert config.first_line is messages.first_line
     assert safe_load.first_line is messages.first_line
+    assert serialization.first_line is messages.first_line
     assert messages.first_line(ValueError("  bad value\nsecond line")) == "bad value"
     assert messages.first_line(KeyError()) == "KeyError"
     # cut to 200 characters: 197 of the message and "..."

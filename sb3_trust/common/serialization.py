@@ -46,6 +46,7 @@ from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, Line
 from torch import nn, optim
 
 from sb3_trust.common import policies as trust_policies
+from sb3_trust.common.messages import first_line
 
 JSON_FORM_VERSION = 1
 # more elements than any space a policy takes (the numbers of its arrays, and the categories of its discrete
@@ -358,7 +359,7 @@ def from_json_form(node: Any, *, classes: Iterable[type] = ()) -> Any:
     except (Unreadable, SpaceTooLarge):
         raise
     except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError, RecursionError) as error:
-        raise Unreadable(f"a malformed value ({type(error).__name__}: {error})") from None
+        raise Unreadable(f"a malformed value ({type(error).__name__}: {first_line(error)})") from None
 
 
 def _decode(node: Any, classes: tuple[type, ...]) -> Any:
@@ -607,7 +608,8 @@ def space_from_readable(item: Mapping[str, Any]) -> ReadSpace:
     except (Unreadable, SpaceTooLarge):
         raise
     except (KeyError, TypeError, ValueError, OverflowError, IndexError, SyntaxError, RecursionError) as error:
-        raise Unreadable(f"a {name} space whose fields cannot be read ({type(error).__name__}: {error})") from None
+        problem = f"{type(error).__name__}: {first_line(error)}"
+        raise Unreadable(f"a {name} space whose fields cannot be read ({problem})") from None
 
 
 def _readable_space(name: str, type_name: str, item: Mapping[str, Any]) -> ReadSpace:
@@ -908,7 +910,7 @@ def schedule_from_readable(item: Mapping[str, Any]) -> Any:
         if kind in SIMPLE_LINEAR_SCHEDULES:
             return SimpleLinearSchedule(_readable_number(item["initial_value"]))
     except (KeyError, TypeError, ValueError, SyntaxError, RecursionError) as error:
-        raise Unreadable(f"a {kind.rpartition('.')[2]} whose fields cannot be read ({error})") from None
+        raise Unreadable(f"a {kind.rpartition('.')[2]} whose fields cannot be read ({first_line(error)})") from None
     if kind in ("builtins.function", "function"):
         raise Unreadable("a function (a callable schedule, whose code only the pickle holds)")
     raise Unreadable(f"an object of type {kind}")
