@@ -19,6 +19,7 @@ import json
 import os
 import pickle
 import shutil
+import sys
 import zipfile
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -236,12 +237,16 @@ def test_a_malicious_zip_loaded_in_python_runs_nothing(victim, tmp_path, case):
         assert marker.exists()
 
 
+# eval calls no schedule: one it cannot read (the payload alone) is replaced by a constant, never unpickled
+EVALUATED = {"clip_range alone": None}
+
+
 @pytest.mark.parametrize("case", list(MALICIOUS))
 def test_a_malicious_zip_evaluated_runs_nothing(victim, tmp_path, capsys, case):
     marker = tmp_path / "marker"
     path = make_malicious(victim, tmp_path / "malicious.zip", case, marker)
     status = main(["eval", str(path), "--env", "CartPole-v1", "--n-episodes", "1", "--json"])
-    one_line_or_success(status, capsys.readouterr().err, MALICIOUS[case])
+    one_line_or_success(status, capsys.readouterr().err, EVALUATED.get(case, MALICIOUS[case]))
     assert not marker.exists()
 
 
@@ -591,15 +596,36 @@ def test_a_callable_schedule_needs_trust_pickles_or_custom_objects(tmp_path, cap
     (tmp_path / "config.yml").write_text("CartPole-v1:\n  n_steps: 16\n")
     with pytest.raises(SafeLoadError, match=r"its 'learning_rate' cannot be read .*: it is a function"):
         PPO.load(tmp_path / "model.zip")
-    assert main(["eval", str(tmp_path / "model.zip"), "--n-episodes", "1"]) == 2
-    err = capsys.readouterr().err
-    assert len(err.splitlines()) == 1
-    assert "--trust-pickles" in err
-    assert main(["eval", str(tmp_path / "model.zip"), "--n-episodes", "1", "--trust-pickles", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["n_episodes"] == 1
     assert PPO.load(tmp_path / "model.zip", trust_pickles=True).learning_rate(0.5) == 1.5e-4
     # SB3's way of replacing a saved item without reading it works on the safe path
     assert PPO.load(tmp_path / "model.zip", custom_objects={"learning_rate": 1e-3}).lr_schedule(0.5) == 1e-3
+    # eval needs no schedule: it stands a constant in for the function, and evaluates as SB3's load would
+    argv = ["eval", str(tmp_path / "model.zip"), "--n-episodes", "2", "--seed", "3", "--json"]
+    assert main(argv) == 0
+    safe = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--trust-pickles"]) == 0
+    assert safe == json.loads(capsys.readouterr().out)
+
+
+def test_eval_of_an_sb3_zip_with_lambda_schedules_unpickles_nothing(tmp_path, capsys, monkeypatch):
+    from stable_baselines3.common.utils import ConstantSchedule
+
+    from sb3_trust.common.safe_load import evaluation_placeholders
+
+    schedules = {"learning_rate": lambda progress: 3e-4 * progress, "clip_range": lambda progress: 0.2 * progress}
+    sb3.PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, **schedules).save(tmp_path / "sb3.zip")
+    placeholders = evaluation_placeholders(tmp_path / "sb3.zip")
+    assert sorted(placeholders) == ["clip_range", "learning_rate"]
+    assert all(type(value) is ConstantSchedule and value(1.0) == 0.0 for value in placeholders.values())
+    argv = ["eval", str(tmp_path / "sb3.zip"), "--env", "CartPole-v1", "--n-episodes", "2", "--seed", "5", "--json"]
+    with unpickling_refused(monkeypatch):
+        assert main(argv) == 0
+    safe = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--trust-pickles"]) == 0
+    assert safe == json.loads(capsys.readouterr().out)
+    # load() in Python still refuses the function, with the opt-out
+    with pytest.raises(SafeLoadError, match="its 'clip_range' cannot be read without unpickling it"):
+        load_model(sb3.PPO, tmp_path / "sb3.zip", custom_objects={"learning_rate": 0.0})
 
 
 def test_any_base_algorithm_loads_safely(tmp_path):
@@ -725,3 +751,275 @@ def test_every_command_that_could_read_a_zip_takes_trust_pickles():
     for argv in commands.values():
         assert build_parser().parse_args(argv).trust_pickles is False
         assert build_parser().parse_args([*argv, "--trust-pickles"]).trust_pickles is True
+
+
+# --- a config.yml that came with a model imports nothing ---------------------------------------------------------
+
+EVIL_MODULE = """
+import pathlib
+
+import gymnasium as gym
+
+pathlib.Path({marker!r}).touch()  # what an attacker's code would do, visibly
+
+
+class EvilWrapper(gym.Wrapper):
+    pass
+
+
+gym.register("Evil-v0", entry_point="gymnasium.envs.classic_control:CartPoleEnv", max_episode_steps=20)
+"""
+
+
+@pytest.fixture
+def evil_module(tmp_path, monkeypatch) -> Callable[[Path, str], Path]:
+    """``evil_module(folder, name)``: a module ``name`` in ``folder`` (made the working directory, and put on
+    sys.path, as a downloaded folder run from is) whose import creates the returned marker file."""
+    imported: list[str] = []
+
+    def make(folder: Path, name: str) -> Path:
+        marker = tmp_path / f"{name}.imported"
+        target = folder / name.replace(".", "/")
+        if "." in name:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            (target.parent / "__init__.py").write_text("")
+            monkeypatch.delitem(sys.modules, name.partition(".")[0], raising=False)
+        target.with_suffix(".py").write_text(EVIL_MODULE.format(marker=str(marker)))
+        monkeypatch.chdir(folder)
+        monkeypatch.syspath_prepend(str(folder))
+        imported.append(name)
+        return marker
+
+    yield make
+    for name in imported:  # a module the control imported must not stay for later tests
+        for loaded in [key for key in sys.modules if key == name or key.startswith(name.partition(".")[0] + ".")]:
+            sys.modules.pop(loaded, None)
+        sys.modules.pop(name.partition(".")[0], None)
+    gym.registry.pop("Evil-v0", None)
+
+
+def downloaded_folder(victim: Path, folder: Path, entry: str) -> Path:
+    """A folder as downloaded: the model zip and a config.yml with ``entry`` (YAML text); returns the zip."""
+    folder.mkdir()
+    shutil.copy(victim, folder / "model.zip")
+    (folder / "config.yml").write_text(entry)
+    return folder / "model.zip"
+
+
+def test_eval_refuses_a_wrapper_of_a_module_beside_the_model(victim, tmp_path, capsys, evil_module):
+    path = downloaded_folder(victim, tmp_path / "download", "CartPole-v1:\n  env_wrapper:\n    - evil.EvilWrapper\n")
+    marker = evil_module(path.parent, "evil")
+    status = main(["eval", str(path), "--n-episodes", "1"])
+    err = capsys.readouterr().err
+    one_line_or_success(status, err, "config.yml: its env_wrapper 'evil.EvilWrapper' would import 'evil'")
+    assert "pass --env explicitly" in err
+    assert "--trust-pickles" in err
+    assert not marker.exists()
+    assert "evil" not in sys.modules
+    # --env explicitly: the config is not read, and the model is evaluated
+    assert main(["eval", str(path), "--env", "CartPole-v1", "--n-episodes", "1"]) == 0
+    assert not marker.exists()
+    # the control: --trust-pickles reads the config as before, and its wrapper's module is imported
+    assert main(["eval", str(path), "--n-episodes", "1", "--trust-pickles"]) == 0
+    assert marker.exists()
+
+
+def test_eval_refuses_an_env_id_that_names_a_module(victim, tmp_path, capsys, evil_module):
+    path = downloaded_folder(victim, tmp_path / "download", "evil_envs:Evil-v0:\n  n_steps: 16\n")
+    marker = evil_module(path.parent, "evil_envs")
+    status = main(["eval", str(path), "--n-episodes", "1"])
+    err = capsys.readouterr().err
+    one_line_or_success(
+        status, err, "config.yml: its environment id 'evil_envs:Evil-v0' names a module (evil_envs) that gym.make"
+    )
+    assert "pass --env explicitly" in err
+    assert not marker.exists()
+    assert "evil_envs" not in sys.modules
+
+
+def test_eval_refuses_a_library_shadowed_by_a_file_beside_the_model(victim, tmp_path, capsys, evil_module):
+    path = downloaded_folder(
+        victim, tmp_path / "download", "CartPole-v1:\n  env_wrapper:\n    - rl_zoo3.wrappers.EvilWrapper\n"
+    )
+    marker = evil_module(path.parent, "rl_zoo3.wrappers")  # download/rl_zoo3/wrappers.py, before the real one
+    status = main(["eval", str(path), "--n-episodes", "1"])
+    err = capsys.readouterr().err
+    one_line_or_success(status, err, "its env_wrapper 'rl_zoo3.wrappers.EvilWrapper' would import ")
+    assert "not the installed library" in err
+    assert not marker.exists()
+    assert "rl_zoo3" not in sys.modules
+
+
+def test_eval_reads_a_library_wrapper_of_the_config_beside_the_model(victim, tmp_path, capsys):
+    from sb3_trust.training import recorded_env
+
+    entry = "CartPole-v1:\n  env_wrapper:\n    - gymnasium.wrappers.ClipReward: {min_reward: 0.0, max_reward: 0.5}\n"
+    path = downloaded_folder(victim, tmp_path / "download", entry)
+    wrapper = ("gymnasium.wrappers.ClipReward", {"min_reward": 0.0, "max_reward": 0.5})
+    assert recorded_env(path) == ("CartPole-v1", (wrapper,))
+    assert main(["eval", str(path), "--n-episodes", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_episodes"] == 2
+
+
+def test_resume_refuses_a_wrapper_of_a_module_in_the_run_folder(run_template, tmp_path, capsys, evil_module):
+    folder = interrupted_copy(run_template, tmp_path / "run")
+    config = folder / "config.yml"
+    config.write_text(
+        config.read_text().replace("CartPole-v1:\n", "CartPole-v1:\n  env_wrapper:\n  - evil.EvilWrapper\n")
+    )
+    marker = evil_module(folder, "evil")
+    status = main(["train", "--resume", str(folder), "--no-progress-bar"])
+    err = capsys.readouterr().err
+    one_line_or_success(status, err, "config.yml: its env_wrapper 'evil.EvilWrapper' would import 'evil'")
+    assert "pass --trust-pickles if you trust the run folder" in err
+    assert not marker.exists()
+    assert "evil" not in sys.modules
+    # a finished run (model.zip there) reads the same config: refused too
+    shutil.copy(run_template / "model.zip", folder / "model.zip")
+    assert main(["train", "--resume", str(folder), "--no-progress-bar"]) == 2
+    assert "would import 'evil'" in capsys.readouterr().err
+    assert not marker.exists()
+    # the control: --trust-pickles reads the run's config as before, and imports the wrapper's module
+    (folder / "model.zip").unlink()
+    main(["train", "--resume", str(folder), "--no-progress-bar", "--trust-pickles"])
+    assert marker.exists()
+
+
+def test_a_config_the_user_passes_may_name_any_wrapper(tmp_path, capsys, evil_module):
+    (tmp_path / "mine").mkdir()
+    marker = evil_module(tmp_path / "mine", "evil")
+    config = tmp_path / "mine" / "my.yml"
+    config.write_text("CartPole-v1:\n  n_steps: 16\n  batch_size: 16\n  env_wrapper:\n    - evil.EvilWrapper\n")
+    argv = ["train", "--algo", "ppo", "--env", "CartPole-v1", "--config", str(config), "--n-timesteps", "16"]
+    assert main([*argv, "--n-eval-episodes", "1", "--no-progress-bar", "--output", str(tmp_path / "run")]) == 0
+    assert marker.exists()  # the user's own file: its wrapper is imported, as before
+
+
+# --- a space too large to rebuild is refused before it is allocated -------------------------------------------
+
+_BOX = "<class 'gymnasium.spaces.box.Box'>"
+TOO_LARGE: dict[str, tuple[str, dict[str, Any], str]] = {
+    # 10**6 * 10**6 = 10**12 numbers of a Box: 4 TB of float32 bounds
+    "Box": (
+        "observation_space",
+        {":type:": _BOX, "dtype": "float32", "_shape": [10**6, 10**6], "low": "-1.0", "high": "1.0",
+         "low_repr": "-1.0", "high_repr": "1.0", "bounded_below": "True", "bounded_above": "True"},
+        "shape (1000000, 1000000) makes it a space of 1000000000000 elements",
+    ),
+    # one array element, but 10**12 categories: the policy's action head would have 10**12 outputs
+    "MultiDiscrete nvec": (
+        "action_space",
+        {":type:": "<class 'gymnasium.spaces.multi_discrete.MultiDiscrete'>", "nvec": "[1000000000000]",
+         "start": "[0]", "dtype": "int64", "_shape": [1]},
+        # the array's 1 element, then its 10**12 categories: 1 + 10**12
+        "a MultiDiscrete of 1000000000000 categories (the sum of nvec) makes it a space of 1000000000001 elements",
+    ),
+    "MultiBinary": (
+        "action_space",
+        {":type:": "<class 'gymnasium.spaces.multi_binary.MultiBinary'>", "n": 10**9, "_shape": [10**9]},
+        "shape (1000000000,) makes it a space of 1000000000 elements",
+    ),
+    # two parts of 6 * 10**7 each: each under the limit, 1.2 * 10**8 in all
+    "Dict in all": (
+        "observation_space",
+        {":type:": "<class 'gymnasium.spaces.dict.Dict'>",
+         "spaces": "{'a': Discrete(60000000), 'b': MultiBinary(60000000)}"},
+        "shape (60000000,) makes it a space of 120000000 elements",
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(TOO_LARGE))
+def test_a_space_too_large_is_refused_before_it_is_allocated(victim, tmp_path, capsys, case):
+    import tracemalloc
+
+    key, item, expected = TOO_LARGE[case]
+    item = {**item, ":serialized:": pickled_payload(tmp_path / "marker")}
+    path = rewrite(victim, tmp_path / "large.zip", data=lambda data: data.update({key: item}))
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match="more than the 100000000") as raised:
+            PPO.load(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    message = str(raised.value)
+    assert message.startswith(f"{path}: its {key!r} is refused: {expected}, more than the 100000000 (10**8) ")
+    assert "\n" not in message
+    assert not isinstance(raised.value, SafeLoadError)  # not a question of trust: no opt-out is offered
+    assert peak < 64 * 2**20  # refused before anything of that size was allocated
+    status = main(["eval", str(path), "--env", "CartPole-v1", "--n-episodes", "1"])
+    one_line_or_success(status, capsys.readouterr().err, "more than the 100000000 (10**8) elements")
+    assert not (tmp_path / "marker").exists()
+
+
+def test_a_too_large_space_in_the_json_form_is_refused_not_read_around(victim, tmp_path):
+    # the JSON form bound to the real pickle (its digest), holding a MultiBinary of 10**9: refused, not left for
+    # the readable fields (which describe CartPole's Discrete(2)) to stand in
+    entries = read_entries(victim)
+    form = json.loads(entries[SAFE_DATA_ENTRY])
+    form["items"]["action_space"]["value"] = {"space": {"type": "MultiBinary", "n": 10**9, "np_random": None}}
+    path = rewrite(victim, tmp_path / "large.zip", entries={SAFE_DATA_ENTRY: json.dumps(form).encode()})
+    with pytest.raises(ValueError, match=r"its 'action_space' is refused: shape \(1000000000,\) makes it a space"):
+        PPO.load(path)
+
+
+def test_spaces_up_to_the_limit_are_rebuilt():
+    # 10**8 elements in all: a Dict of Discrete(5 * 10**7) and MultiBinary(5 * 10**7) (neither allocates)
+    item = readable(spaces.Dict({"a": spaces.Discrete(5 * 10**7), "b": spaces.MultiBinary(5 * 10**7)}))
+    read = space_from_readable(item)
+    assert read.exact
+    assert read.space["a"].n == 5 * 10**7
+    assert read.space["b"].n == 5 * 10**7
+    assert serialization.MAX_SPACE_SIZE == 10**8
+
+
+# --- RL Zoo's optimizer and schedule ------------------------------------------------------------------------------
+
+
+def test_rmsprop_tf_like_of_rl_zoos_atari_configs_loads_safely(tmp_path, capsys):
+    from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
+
+    # RL Zoo's a2c.yml for Atari: policy_kwargs "dict(optimizer_class=RMSpropTFLike, optimizer_kwargs=dict(eps=1e-5))"
+    policy_kwargs = {"optimizer_class": RMSpropTFLike, "optimizer_kwargs": {"eps": 1e-5}, "net_arch": [8]}
+    sb3.A2C("MlpPolicy", "CartPole-v1", n_steps=8, policy_kwargs=policy_kwargs).learn(16).save(tmp_path / "sb3.zip")
+    A2C("MlpPolicy", "CartPole-v1", n_steps=8, policy_kwargs=policy_kwargs).learn(16).save(tmp_path / "own.zip")
+    for path, algo_class in ((tmp_path / "sb3.zip", sb3.A2C), (tmp_path / "own.zip", A2C)):
+        safe = load_model(algo_class, path)
+        assert safe.policy_kwargs["optimizer_class"] is RMSpropTFLike
+        assert type(safe.policy.optimizer) is RMSpropTFLike
+        assert safe.policy.optimizer.defaults["eps"] == 1e-5
+        trusted = load_model(algo_class, path, trust_pickles=True)
+        observations = sample_observations(safe.observation_space)
+        np.testing.assert_array_equal(predicted(safe, observations), predicted(trusted, observations))
+    assert main(["eval", str(tmp_path / "sb3.zip"), "--env", "CartPole-v1", "--n-episodes", "1"]) == 0
+
+
+def test_rl_zoos_simple_linear_schedule_is_read_from_its_fields(tmp_path):
+    from rl_zoo3.utils import SimpleLinearSchedule as ZooSchedule
+
+    # RL Zoo's lin_3e-4 and lin_0.2: progress_remaining * initial_value
+    schedules = {"learning_rate": ZooSchedule(3e-4), "clip_range": ZooSchedule(0.2)}
+    sb3.PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, **schedules).save(tmp_path / "sb3.zip")
+    PPO("MlpPolicy", "CartPole-v1", n_steps=16, batch_size=16, **schedules).save(tmp_path / "own.zip")
+    data = json.loads(read_entries(tmp_path / "sb3.zip")["data"])
+    # what SB3 writes beside the pickles: the object's field, and the repr inside FloatSchedule
+    assert data["learning_rate"]["initial_value"] == 3e-4
+    assert data["clip_range"]["value_schedule"] == "SimpleLinearSchedule(initial_value=0.2)"
+    for path, algo_class in ((tmp_path / "sb3.zip", sb3.PPO), (tmp_path / "own.zip", PPO)):
+        safe = load_model(algo_class, path)
+        assert type(safe.learning_rate) is serialization.SimpleLinearSchedule
+        assert repr(safe.learning_rate) == "SimpleLinearSchedule(initial_value=0.0003)"
+        # 0.5 * 3e-4 and 0.25 * 0.2: halving and quartering are exact in floats
+        assert safe.learning_rate(0.5) == 1.5e-4
+        assert safe.lr_schedule(0.5) == 1.5e-4
+        assert safe.clip_range(0.25) == 0.05
+        trusted = load_model(algo_class, path, trust_pickles=True)
+        assert type(trusted.learning_rate) is ZooSchedule
+        for progress in (1.0, 0.7, 0.3, 0.0):
+            assert safe.lr_schedule(progress) == trusted.lr_schedule(progress)
+            assert safe.clip_range(progress) == trusted.clip_range(progress)
+    # the stand-in saved again by sb3-trust: its JSON form round-trips it
+    restored = from_json_form(json.loads(json.dumps(to_json_form(serialization.SimpleLinearSchedule(7e-4)))))
+    assert type(restored) is serialization.SimpleLinearSchedule
+    assert restored.initial_value == 7e-4

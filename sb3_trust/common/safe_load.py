@@ -10,10 +10,11 @@ read without pickle (:mod:`sb3_trust.common.serialization`):
   (written by :meth:`SafeLoadMixin.save`, and bound to the item by a digest of its pickle), else from the
   readable fields SB3 writes beside the pickle: the policy class and rollout buffer class from an allowlist,
   by module and method names; spaces from their fields, exactly, or from the ``env`` passed in (checked to
-  print as the zip's fields do) where SB3 prints them in part; schedules from ``ConstantSchedule(val=...)``
-  or ``LinearSchedule(...)``; ``policy_kwargs`` with classes by allowlisted name. A zip written elsewhere
-  loses only what SB3 rebuilds anyway: its last observation (the env is reset before training, as SB3's
-  ``load`` does with an env) and its episode-info buffers;
+  print as the zip's fields do) where SB3 prints them in part; schedules from ``ConstantSchedule(val=...)``,
+  ``LinearSchedule(...)`` or RL Zoo's ``SimpleLinearSchedule(initial_value=...)``; ``policy_kwargs`` with
+  classes by allowlisted name. A zip written elsewhere loses only what SB3 rebuilds anyway: its last
+  observation (the env is reset before training, as SB3's ``load`` does with an env) and its episode-info
+  buffers;
 - the tensors (``policy.pth``, the optimizer states, ``pytorch_variables.pth``) with
   ``torch.load(weights_only=True)``;
 - ``custom_objects`` replace items by name, as in SB3, without reading them.
@@ -56,7 +57,7 @@ import pathlib
 import re
 import warnings
 import zipfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, TypeVar
 
 import torch as th
@@ -74,10 +75,13 @@ from stable_baselines3.common.utils import (
 )
 from stable_baselines3.common.vec_env.patch_gym import _convert_space
 
+from sb3_trust.common.messages import first_line
 from sb3_trust.common.model_zip import read_model_zip, resolve_model_path
 from sb3_trust.common.serialization import (
     JSON_FORM_VERSION,
+    SIMPLE_LINEAR_SCHEDULES,
     ReadSpace,
+    SpaceTooLarge,
     Unreadable,
     class_name,
     class_object_from_readable,
@@ -99,7 +103,10 @@ TRANSIENT_KEYS = ("_last_obs", "_last_original_obs", "_last_episode_starts", "ep
 # schedules that _setup_model rebuilds from the attribute named here
 DERIVED_KEYS = {"lr_schedule": "learning_rate", "critic_lr_schedule": "critic_learning_rate"}
 _SCHEDULE_TYPES = {class_name(kind) for kind in (FloatSchedule, ConstantSchedule, LinearSchedule)} | {"function"}
+_SCHEDULE_TYPES |= set(SIMPLE_LINEAR_SCHEDULES)
 _FUNCTION_TYPES = ("function", "method", "functools.partial")
+# the schedules that training calls and acting does not (with those DERIVED_KEYS rebuilds from them)
+TRAINING_SCHEDULES = ("learning_rate", "clip_range", "clip_range_vf", "critic_learning_rate")
 
 SelfSafeLoad = TypeVar("SelfSafeLoad", bound="SafeLoadMixin")
 SelfAlgorithm = TypeVar("SelfAlgorithm", bound=BaseAlgorithm)
@@ -154,10 +161,9 @@ def _tensors(archive: zipfile.ZipFile, device: th.device, label: str) -> tuple[d
         try:
             loaded = th.load(io.BytesIO(archive.read(name)), map_location=device, weights_only=True)
         except Exception as error:  # torch's weights-only unpickler refuses objects; a damaged file fails anyhow
-            reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
             raise ValueError(
                 f"{label}: its entry {name!r} is not a file of tensors only (torch.load(weights_only=True) "
-                f"refused it: {reason[:200]})"
+                f"refused it: {first_line(error)})"
             ) from None
         if not isinstance(loaded, dict):
             raise ValueError(f"{label} is damaged: its entry {name!r} holds no dict of tensors")
@@ -252,6 +258,8 @@ def read_data(
             data[key] = read_item(key, item, json_items.get(key), classes=classes, env_spaces=env_spaces)
         except _SpaceMismatch as mismatch:
             raise ValueError(f"{label}: {mismatch}") from None
+        except SpaceTooLarge as problem:
+            raise _too_large(label, key, problem) from None
         except Unreadable as problem:
             if key in DERIVED_KEYS:  # rebuilt by _setup_model from DERIVED_KEYS[key]
                 continue
@@ -282,6 +290,11 @@ def _refusal(label: str, key: str, item: Mapping[str, Any], problem: str, *, nee
         f"{label}: its {key!r} cannot be read without unpickling it: it is {problem}; pass {env}"
         f"custom_objects={{{key!r}: ...}}, or, {OPT_OUT}"
     )
+
+
+def _too_large(label: str, key: str, problem: SpaceTooLarge) -> ValueError:
+    # not a question of trust: SB3's load would allocate it too
+    return ValueError(f"{label}: its {key!r} is refused: {problem}")
 
 
 def _missing_module(name: str) -> bool:
@@ -396,7 +409,7 @@ def safe_load(
         warnings.warn(
             f"{label}: an A2C/PPO policy saved by SB3 before 1.7.0 (no pi_features_extractor in its parameters, "
             "SB3 issue #1233): loaded without exact matching of the parameter names; save it again to avoid "
-            f"this. Original error: {(str(error).strip().splitlines() or [type(error).__name__])[0]}",
+            f"this. Original error: {first_line(error)}",
             UserWarning,
             stacklevel=2,
         )
@@ -414,6 +427,23 @@ def safe_load(
     return model
 
 
+def _zip_items(path: str | pathlib.Path) -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """The zip's label, its ``data`` (JSON, not unpickled) and the items of its JSON form entry."""
+    raw, label = _source(path)
+    data_json, _ = read_model_zip(io.BytesIO(raw), name=label)
+    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+        json_items = _safe_items(archive, label)
+    return label, data_json, json_items
+
+
+def _pickled_items(data_json: Mapping[str, Any], keys: Iterable[str]) -> Iterator[tuple[str, Mapping[str, Any]]]:
+    """``(key, item)`` of the items of ``keys`` that SB3 pickled into ``data``."""
+    for key in keys:
+        item = data_json.get(key)
+        if isinstance(item, dict) and ":serialized:" in item:
+            yield key, item
+
+
 def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseAlgorithm]) -> dict[str, spaces.Space]:
     """The spaces of ``env`` for the zip's spaces that the safe loader cannot read exactly on their own, checked
     to print as the zip's readable fields do, as ``custom_objects`` for ``load(path, custom_objects=...)``:
@@ -422,18 +452,14 @@ def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseA
 
     :raises ValueError: if a space of ``env`` does not match the zip's, or the zip is not a model zip
     """
-    raw, label = _source(path)
-    data_json, _ = read_model_zip(io.BytesIO(raw), name=label)
-    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
-        json_items = _safe_items(archive, label)
+    label, data_json, json_items = _zip_items(path)
     wrapped = algo_class._wrap_env(env, 0)
     found: dict[str, spaces.Space] = {}
-    for key in SPACE_KEYS:
-        item = data_json.get(key)
-        if not (isinstance(item, dict) and ":serialized:" in item):
-            continue
+    for key, item in _pickled_items(data_json, SPACE_KEYS):
         try:
             read_item(key, item, json_items.get(key))
+        except SpaceTooLarge as problem:
+            raise _too_large(label, key, problem) from None
         except _NeedsEnv:
             try:
                 found[key] = read_item(key, item, json_items.get(key), env_spaces={key: getattr(wrapped, key)})
@@ -441,6 +467,25 @@ def env_spaces_for(path: str | pathlib.Path, env: GymEnv, algo_class: type[BaseA
                 raise ValueError(f"{label}: {mismatch}") from None
         except Unreadable:
             continue  # not a space that the env can stand in for: load says what it is
+    return found
+
+
+def evaluation_placeholders(path: str | pathlib.Path) -> dict[str, Any]:
+    """``custom_objects`` for loading a model only to act (``predict``, ``sb3-trust eval``): a constant
+    ``ConstantSchedule(0.0)`` in place of each schedule of :data:`TRAINING_SCHEDULES` that the safe loader cannot
+    read without unpickling (a function, a schedule object of another library), as RL Zoo's ``enjoy`` does.
+    Acting never calls them; a model loaded so trains with a learning rate (and clip range) of 0. Empty when
+    every schedule can be read.
+
+    :raises ValueError: if the zip is not a model zip
+    """
+    _, data_json, json_items = _zip_items(path)
+    found: dict[str, Any] = {}
+    for key, item in _pickled_items(data_json, TRAINING_SCHEDULES):
+        try:
+            read_item(key, item, json_items.get(key))
+        except Unreadable:
+            found[key] = ConstantSchedule(0.0)
     return found
 
 
@@ -569,6 +614,7 @@ __all__ = [
     "SafeLoadMixin",
     "add_json_form",
     "env_spaces_for",
+    "evaluation_placeholders",
     "load_model",
     "read_data",
     "read_item",

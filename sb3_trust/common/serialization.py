@@ -17,19 +17,21 @@ reads these values in one of two ways, neither of which runs code from the file:
 
 Classes are never imported by a name read from a file: they are looked up among those registered with
 :func:`register_safe_classes` (SB3's, sb3-contrib's and sb3-trust's policies, SB3's rollout buffers and
-feature extractors, ``torch.nn`` activations and ``torch.optim`` optimizers) and those a caller adds for one
-load (an algorithm's ``policy_aliases``).
+feature extractors, ``torch.nn`` activations, ``torch.optim`` optimizers and SB3's ``RMSpropTFLike``) and
+those a caller adds for one load (an algorithm's ``policy_aliases``).
 """
 
 from __future__ import annotations
 
 import ast
 import base64
+import contextlib
 import importlib
 import math
 import re
 from collections import OrderedDict, deque
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextvars import ContextVar
 from dataclasses import dataclass
 from decimal import Decimal
 from typing import Any
@@ -39,13 +41,17 @@ from gymnasium import spaces
 from gymnasium.spaces.box import array_short_repr
 from stable_baselines3.common import buffers, policies, torch_layers
 from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.sb2_compat.rmsprop_tf_like import RMSpropTFLike
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
 from torch import nn, optim
 
 from sb3_trust.common import policies as trust_policies
+from sb3_trust.common.messages import first_line
 
 JSON_FORM_VERSION = 1
-# more numbers than any space a policy takes: a bound on what a damaged or hostile file makes us allocate
+# more elements than any space a policy takes (the numbers of its arrays, and the categories of its discrete
+# parts, which a policy's action head or one-hot encoding allocates): a bound on what a damaged or hostile
+# file makes the loader allocate; the total of a Dict space's parts counts
 MAX_SPACE_SIZE = 10**8
 # NumPy's default print precision: SB3's readable bounds are str(array) under the saving process's print
 # options, assumed to be NumPy's defaults (an element printed with fewer digits is its shortest repr)
@@ -56,6 +62,71 @@ _BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
 
 class Unreadable(Exception):
     """A value that cannot be rebuilt without unpickling; ``str`` says what it is, for the loader's message."""
+
+
+class SpaceTooLarge(ValueError):
+    """A space of more than :data:`MAX_SPACE_SIZE` elements, refused before it is allocated; ``str`` says how
+    large and the limit."""
+
+
+# the elements of the space being rebuilt so far (its parts, for a Dict space): see _charge
+_BUDGET: ContextVar[list[int] | None] = ContextVar("sb3_trust_space_budget", default=None)
+
+
+@contextlib.contextmanager
+def _space_budget() -> Iterator[None]:
+    """Count the elements of the spaces rebuilt inside against one :data:`MAX_SPACE_SIZE` (a budget already
+    counting, for an enclosing space, goes on)."""
+    if _BUDGET.get() is not None:
+        yield
+        return
+    token = _BUDGET.set([0])
+    try:
+        yield
+    finally:
+        _BUDGET.reset(token)
+
+
+def _charge(count: int, what: str) -> None:
+    """Count ``count`` more elements of the space being rebuilt, before they are allocated.
+
+    :raises SpaceTooLarge: past :data:`MAX_SPACE_SIZE`
+    """
+    budget = _BUDGET.get()
+    total = count + (budget[0] if budget is not None else 0)
+    if total > MAX_SPACE_SIZE:
+        raise SpaceTooLarge(
+            f"{what} makes it a space of {total} elements, more than the {MAX_SPACE_SIZE} (10**8) elements the "
+            "safe loader rebuilds (the numbers of a space's arrays and the categories of its discrete parts): a "
+            "damaged file, or one made to exhaust memory"
+        )
+    if budget is not None:
+        budget[0] = total
+
+
+class SimpleLinearSchedule:
+    """RL Zoo's ``SimpleLinearSchedule`` (``rl_zoo3.utils``, RL Zoo's ``lin_<value>`` schedules), as the safe
+    loader rebuilds it from a zip without importing RL Zoo: ``progress_remaining * initial_value``, with RL Zoo's
+    repr (which SB3 writes beside the pickle, and which this class reads back)."""
+
+    def __init__(self, initial_value: float | str) -> None:
+        self.initial_value = float(initial_value)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.initial_value
+
+    def __repr__(self) -> str:
+        return f"SimpleLinearSchedule(initial_value={self.initial_value})"
+
+
+# RL Zoo's class and this stand-in for it, by name (RL Zoo is never imported for it)
+SIMPLE_LINEAR_SCHEDULES = ("rl_zoo3.utils.SimpleLinearSchedule", f"{__name__}.SimpleLinearSchedule")
+# the schedules the JSON form and the readable fields hold (SB3's, and RL Zoo's by name)
+_SCHEDULE_CLASSES = (FloatSchedule, ConstantSchedule, LinearSchedule)
+
+
+def _is_schedule(value: Any) -> bool:
+    return type(value) in _SCHEDULE_CLASSES or class_name(type(value)) in SIMPLE_LINEAR_SCHEDULES
 
 
 # --- the allowlist of classes ------------------------------------------------------------------------------
@@ -137,6 +208,8 @@ register_safe_classes(
     nn.Identity,
     *_own_classes(nn.modules.activation, nn.Module),
     *[cls for cls in vars(optim).values() if isinstance(cls, type) and issubclass(cls, optim.Optimizer)],
+    # SB3's port of TensorFlow's RMSprop, the optimizer of RL Zoo's A2C configs for Atari
+    RMSpropTFLike,
 )
 # classes whose instances are rebuilt from their attributes (``__new__``, then the attributes): plain state
 _STATE_CLASSES: dict[str, type[Any]] = {class_name(RunningMeanStd): RunningMeanStd}
@@ -183,7 +256,7 @@ def _encode(value: Any, classes: tuple[type, ...]) -> dict[str, Any]:
         return {"class": name}
     if isinstance(value, spaces.Space):
         return {"space": _encode_space(value)}
-    if kind in (FloatSchedule, ConstantSchedule, LinearSchedule):
+    if _is_schedule(value):
         return {"schedule": _encode_schedule(value, classes)}
     if kind is np.random.Generator:
         return {"generator": _encode_generator(value)}
@@ -261,9 +334,11 @@ def _encode_space(space: spaces.Space) -> dict[str, Any]:
 def _encode_schedule(schedule: Any, classes: tuple[type, ...]) -> dict[str, Any]:
     if type(schedule) is FloatSchedule:
         inner = schedule.value_schedule
-        if type(inner) not in (ConstantSchedule, LinearSchedule):
+        if type(inner) is FloatSchedule or not _is_schedule(inner):
             raise Unreadable(f"a schedule wrapping {_describe(inner)}")
         return {"type": "FloatSchedule", "value_schedule": _encode_schedule(inner, classes)}
+    if class_name(type(schedule)) in SIMPLE_LINEAR_SCHEDULES:
+        return {"type": "SimpleLinearSchedule", "initial_value": _encode(float(schedule.initial_value), classes)}
     if type(schedule) is ConstantSchedule:
         return {"type": "ConstantSchedule", "val": _encode(schedule.val, classes)}
     return {
@@ -280,11 +355,12 @@ def from_json_form(node: Any, *, classes: Iterable[type] = ()) -> Any:
     """
     classes = tuple(classes)
     try:
-        return _decode(node, classes)
-    except Unreadable:
+        with _space_budget():
+            return _decode(node, classes)
+    except (Unreadable, SpaceTooLarge):
         raise
     except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError, RecursionError) as error:
-        raise Unreadable(f"a malformed value ({type(error).__name__}: {error})") from None
+        raise Unreadable(f"a malformed value ({type(error).__name__}: {first_line(error)})") from None
 
 
 def _decode(node: Any, classes: tuple[type, ...]) -> Any:
@@ -339,12 +415,8 @@ def _decode(node: Any, classes: tuple[type, ...]) -> Any:
 
 
 def _decode_array(form: Mapping[str, Any]) -> np.ndarray:
-    dtype = np.dtype(str(form["dtype"]))
-    if dtype.kind not in _ARRAY_KINDS:
-        raise ValueError(f"an array of dtype {dtype}")
-    shape = tuple(int(n) for n in form["shape"])
-    if any(n < 0 for n in shape) or math.prod(shape) > MAX_SPACE_SIZE:
-        raise ValueError(f"an array of shape {shape}")
+    dtype = _dtype(form["dtype"], what="an array")
+    shape = _shape(form["shape"], charge=False)
     raw = base64.b64decode(str(form["data"]).encode(), validate=True)
     return np.frombuffer(raw, dtype=dtype).reshape(shape).copy()
 
@@ -362,42 +434,65 @@ def _decode_space(form: Mapping[str, Any]) -> spaces.Space:
     kind = form["type"]
     space: spaces.Space
     if kind == "Box":
-        low, high = _decode_array(form["low"]), _decode_array(form["high"])
-        shape = tuple(int(n) for n in form["shape"])
-        if low.shape != shape or high.shape != shape:
+        shape = _shape(form["shape"])  # counted before the bounds are allocated
+        if _shape(form["low"]["shape"], charge=False) != shape or _shape(form["high"]["shape"], charge=False) != shape:
             raise ValueError("a Box whose bounds do not have its shape")
-        space = spaces.Box(low=low, high=high, shape=shape, dtype=_numeric_dtype(form["dtype"]))
+        low, high = _decode_array(form["low"]), _decode_array(form["high"])
+        space = spaces.Box(low=low, high=high, shape=shape, dtype=_dtype(form["dtype"]))
     elif kind == "Discrete":
-        space = spaces.Discrete(int(form["n"]), start=int(form["start"]), dtype=_numeric_dtype(form["dtype"]))
+        space = _discrete(form["n"], form["start"], _dtype(form["dtype"]))
     elif kind == "MultiDiscrete":
-        space = spaces.MultiDiscrete(
-            _decode_array(form["nvec"]), dtype=_numeric_dtype(form["dtype"]), start=_decode_array(form["start"])
-        )
+        shape = _shape(form["nvec"]["shape"])
+        if _shape(form["start"]["shape"], charge=False) != shape:
+            raise ValueError("a MultiDiscrete whose start does not have its shape")
+        space = _multi_discrete(_decode_array(form["nvec"]), _decode_array(form["start"]), _dtype(form["dtype"]))
     elif kind == "MultiBinary":
-        n = form["n"]
-        space = spaces.MultiBinary(n if type(n) is int else [int(k) for k in n])
+        space = _multi_binary(form["n"])
     elif kind == "Dict":
         space = spaces.Dict([(str(key), _decode_space(sub)) for key, sub in form["spaces"]])
         space.sort_keys = bool(form["sort_keys"])
     else:
         raise Unreadable(f"a space of type {kind}")
-    _check_size(space)
     if form["np_random"] is not None:
         space._np_random = _decode_generator(form["np_random"])
     return space
 
 
-def _numeric_dtype(text: Any) -> np.dtype:
+def _dtype(text: Any, *, what: str = "a space", kinds: str = _ARRAY_KINDS) -> np.dtype:
+    """The dtype named ``text``, if it is of one of ``kinds`` (never an object or structured dtype)."""
     dtype = np.dtype(str(text))
-    if dtype.kind not in _ARRAY_KINDS:
-        raise ValueError(f"a space of dtype {dtype}")
+    if dtype.kind not in kinds:
+        raise ValueError(f"{what} of dtype {dtype}")
     return dtype
 
 
-def _check_size(space: spaces.Space) -> None:
-    shape = space.shape
-    if shape is not None and math.prod(shape) > MAX_SPACE_SIZE:
-        raise ValueError(f"a space of shape {shape}")
+def _space_dtype(text: Any) -> np.dtype:
+    """A dtype of SB3's readable fields: integers or floats (the dtypes whose bounds those fields print)."""
+    return _dtype(text, kinds="iuf")
+
+
+def _discrete(n: Any, start: Any, dtype: np.dtype) -> spaces.Discrete:
+    """A Discrete space, its ``n`` categories counted first (a policy allocates one output each)."""
+    categories = _int(n)
+    _charge(categories, f"Discrete n={categories}")
+    return spaces.Discrete(categories, start=_int(start), dtype=dtype)
+
+
+def _multi_discrete(nvec: np.ndarray, start: np.ndarray | None, dtype: np.dtype | None) -> spaces.MultiDiscrete:
+    """A MultiDiscrete space (its arrays counted already, by their shape), its categories counted."""
+    categories = int(np.sum(nvec, dtype=np.float64)) if nvec.size else 0
+    _charge(categories, f"a MultiDiscrete of {categories} categories (the sum of nvec)")
+    if dtype is None:
+        return spaces.MultiDiscrete(nvec, start=start)
+    return spaces.MultiDiscrete(nvec, dtype=dtype, start=start)
+
+
+def _multi_binary(n: Any) -> spaces.MultiBinary:
+    """A MultiBinary space (``n``: a count or a shape), its elements counted first."""
+    if type(n) is int:
+        _shape([n])
+        return spaces.MultiBinary(n)
+    return spaces.MultiBinary(list(_shape([_int(k) for k in n])))
 
 
 def _decode_schedule(form: Mapping[str, Any], classes: tuple[type, ...]) -> Any:
@@ -409,6 +504,8 @@ def _decode_schedule(form: Mapping[str, Any], classes: tuple[type, ...]) -> Any:
     if kind == "LinearSchedule":
         start, end, fraction = (_number(_decode(form[name], classes)) for name in ("start", "end", "end_fraction"))
         return LinearSchedule(start, end, fraction)
+    if kind == "SimpleLinearSchedule":
+        return SimpleLinearSchedule(_number(_decode(form["initial_value"], classes)))
     raise ValueError(f"unknown schedule {kind!r}")
 
 
@@ -507,33 +604,37 @@ def space_from_readable(item: Mapping[str, Any]) -> ReadSpace:
     if not type_name.startswith(("gymnasium.spaces.", "gym.spaces.")):
         raise Unreadable(f"a space of type {type_name}")
     try:
-        if name == "Box":
-            shape, dtype = _shape(item["_shape"]), _float_or_int_dtype(item["dtype"])
-            low = _bound(str(item["low"]), item.get("low_repr"), dtype, shape)
-            high = _bound(str(item["high"]), item.get("high_repr"), dtype, shape)
-            return _box(low, high, shape, dtype, (str(item["low"]), str(item["high"])), short=False)
-        if name == "Discrete":
-            dtype = _float_or_int_dtype(item.get("dtype", "int64"))
-            discrete = spaces.Discrete(_int(item["n"]), start=_int(item.get("start", 0)), dtype=dtype)
-            return ReadSpace(discrete, True, "Discrete")
-        if name == "MultiDiscrete":
-            shape, dtype = _shape(item["_shape"]), _float_or_int_dtype(item["dtype"])
-            nvec, nvec_exact = _parse_array(str(item["nvec"]), dtype, shape)
-            start, start_exact = _parse_array(str(item["start"]), dtype, shape)
-            if nvec is None or start is None:
-                return ReadSpace(None, False, "MultiDiscrete", shape, dtype)
-            space = spaces.MultiDiscrete(nvec, dtype=dtype, start=start)
-            return ReadSpace(space, nvec_exact and start_exact, "MultiDiscrete", shape, dtype)
-        if name == "MultiBinary":
-            n = item["n"]
-            return ReadSpace(spaces.MultiBinary(n if type(n) is int else [_int(k) for k in n]), True, "MultiBinary")
-        if name == "Dict":
-            parts = _SpaceText(str(item["spaces"])).mapping()
-            return _dict_space(parts, sort_keys=bool(item.get("sort_keys", True)))
-    except Unreadable:
+        with _space_budget():
+            return _readable_space(name, type_name, item)
+    except (Unreadable, SpaceTooLarge):
         raise
     except (KeyError, TypeError, ValueError, OverflowError, IndexError, SyntaxError, RecursionError) as error:
-        raise Unreadable(f"a {name} space whose fields cannot be read ({type(error).__name__}: {error})") from None
+        problem = f"{type(error).__name__}: {first_line(error)}"
+        raise Unreadable(f"a {name} space whose fields cannot be read ({problem})") from None
+
+
+def _readable_space(name: str, type_name: str, item: Mapping[str, Any]) -> ReadSpace:
+    if name == "Box":
+        shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
+        low = _bound(str(item["low"]), item.get("low_repr"), dtype, shape)
+        high = _bound(str(item["high"]), item.get("high_repr"), dtype, shape)
+        return _box(low, high, shape, dtype, (str(item["low"]), str(item["high"])), short=False)
+    if name == "Discrete":
+        dtype = _space_dtype(item.get("dtype", "int64"))
+        return ReadSpace(_discrete(item["n"], item.get("start", 0), dtype), True, "Discrete")
+    if name == "MultiDiscrete":
+        shape, dtype = _shape(item["_shape"]), _space_dtype(item["dtype"])
+        nvec, nvec_exact = _parse_array(str(item["nvec"]), dtype, shape)
+        start, start_exact = _parse_array(str(item["start"]), dtype, shape)
+        if nvec is None or start is None:
+            return ReadSpace(None, False, "MultiDiscrete", shape, dtype)
+        space = _multi_discrete(nvec, start, dtype)
+        return ReadSpace(space, nvec_exact and start_exact, "MultiDiscrete", shape, dtype)
+    if name == "MultiBinary":
+        return ReadSpace(_multi_binary(item["n"]), True, "MultiBinary")
+    if name == "Dict":
+        parts = _SpaceText(str(item["spaces"])).mapping()
+        return _dict_space(parts, sort_keys=bool(item.get("sort_keys", True)))
     raise Unreadable(f"a space of type {type_name}")
 
 
@@ -634,10 +735,19 @@ def _parse_number(token: str, dtype: np.dtype) -> tuple[Any, bool]:
     return nearest, False
 
 
-def _shape(value: Any) -> tuple[int, ...]:
-    shape = tuple(int(n) for n in value)
-    if any(n < 0 for n in shape) or math.prod(shape) > MAX_SPACE_SIZE:
-        raise ValueError(f"a space of shape {shape}")
+def _shape(value: Any, *, charge: bool = True) -> tuple[int, ...]:
+    """A shape read from a file; with ``charge``, its elements are counted against the space's budget (before
+    anything of that shape is allocated). An array of more than :data:`MAX_SPACE_SIZE` is refused either way.
+
+    :raises SpaceTooLarge: past the budget
+    """
+    shape = tuple(_int(n) for n in value)
+    if any(n < 0 for n in shape):
+        raise ValueError(f"a negative shape {shape}")
+    if charge:
+        _charge(math.prod(shape), f"shape {shape}")
+    if math.prod(shape) > MAX_SPACE_SIZE:
+        raise SpaceTooLarge(f"an array of shape {shape}: more than the {MAX_SPACE_SIZE} (10**8) elements allowed")
     return shape
 
 
@@ -645,13 +755,6 @@ def _int(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int | str):
         raise ValueError(f"{value!r} is not an integer")
     return int(value)
-
-
-def _float_or_int_dtype(text: Any) -> np.dtype:
-    dtype = np.dtype(str(text))
-    if dtype.kind not in "iuf":
-        raise ValueError(f"a space of dtype {dtype}")
-    return dtype
 
 
 def _int_literal(text: str) -> Any:
@@ -704,27 +807,28 @@ class _SpaceText:
             self._expect(",")
             shape = _shape(ast.literal_eval(self._balanced("(", ")")))
             self._expect(",")
-            dtype = _float_or_int_dtype(self._match(self._NAME))
+            dtype = _space_dtype(self._match(self._NAME))
             self._expect(")")
             bounds = (low, high)
             return _box(
                 _parse_short(low, dtype, shape), _parse_short(high, dtype, shape), shape, dtype, bounds, short=True
             )
         if name == "Discrete":
-            n = int(self._argument())
+            n = self._argument()
             options = self._options()
-            dtype = _float_or_int_dtype(options.get("dtype", "int64"))
-            return ReadSpace(spaces.Discrete(n, start=int(options.get("start", 0)), dtype=dtype), True, "Discrete")
+            dtype = _space_dtype(options.get("dtype", "int64"))
+            return ReadSpace(_discrete(n, options.get("start", 0), dtype), True, "Discrete")
         if name == "MultiDiscrete":
             nvec = np.array(_int_literal(self._argument()))
+            _charge(nvec.size, f"shape {nvec.shape}")
             options = self._options()
             start = None if "start" not in options else np.array(_int_literal(options["start"]))
-            space = spaces.MultiDiscrete(nvec, start=start)
+            space = _multi_discrete(nvec, start, None)
             return ReadSpace(space, False, "MultiDiscrete", space.shape)  # its repr leaves out the dtype
         if name == "MultiBinary":
             n = _int_literal(self._argument())
             self._expect(")")
-            return ReadSpace(spaces.MultiBinary(n if type(n) is int else list(n)), True, "MultiBinary")
+            return ReadSpace(_multi_binary(n), True, "MultiBinary")
         raise Unreadable(f"a space of type {name} in a Dict space")
 
     def _options(self) -> dict[str, str]:
@@ -791,7 +895,7 @@ class _SpaceText:
 
 def schedule_from_readable(item: Mapping[str, Any]) -> Any:
     """A schedule from SB3's readable fields: a ``FloatSchedule`` (its ``value_schedule`` repr), a
-    ``ConstantSchedule`` or ``LinearSchedule`` (their number fields).
+    ``ConstantSchedule``, ``LinearSchedule`` or RL Zoo's ``SimpleLinearSchedule`` (their number fields).
 
     :raises Unreadable: for a function or any other callable, whose code only the pickle holds
     """
@@ -804,15 +908,18 @@ def schedule_from_readable(item: Mapping[str, Any]) -> Any:
         if kind == class_name(LinearSchedule):
             start, end, fraction = (_readable_number(item[name]) for name in ("start", "end", "end_fraction"))
             return LinearSchedule(start, end, fraction)
+        if kind in SIMPLE_LINEAR_SCHEDULES:
+            return SimpleLinearSchedule(_readable_number(item["initial_value"]))
     except (KeyError, TypeError, ValueError, SyntaxError, RecursionError) as error:
-        raise Unreadable(f"a {kind.rpartition('.')[2]} whose fields cannot be read ({error})") from None
+        raise Unreadable(f"a {kind.rpartition('.')[2]} whose fields cannot be read ({first_line(error)})") from None
     if kind in ("builtins.function", "function"):
         raise Unreadable("a function (a callable schedule, whose code only the pickle holds)")
     raise Unreadable(f"an object of type {kind}")
 
 
 def _schedule_from_repr(text: str) -> Any:
-    """``ConstantSchedule(val=0.2)`` or ``LinearSchedule(start=..., end=..., end_fraction=...)``."""
+    """``ConstantSchedule(val=0.2)``, ``LinearSchedule(start=..., end=..., end_fraction=...)`` or RL Zoo's
+    ``SimpleLinearSchedule(initial_value=...)``."""
     if text.startswith("<function"):
         raise Unreadable("a function (a callable schedule, whose code only the pickle holds)")
     node = ast.parse(text, mode="eval").body
@@ -823,6 +930,8 @@ def _schedule_from_repr(text: str) -> Any:
         return ConstantSchedule(arguments["val"])
     if node.func.id == "LinearSchedule" and set(arguments) == {"start", "end", "end_fraction"}:
         return LinearSchedule(arguments["start"], arguments["end"], arguments["end_fraction"])
+    if node.func.id == "SimpleLinearSchedule" and set(arguments) == {"initial_value"}:
+        return SimpleLinearSchedule(arguments["initial_value"])
     raise Unreadable(f"a schedule written as {text[:60]!r}")
 
 
@@ -913,7 +1022,10 @@ def class_object_from_readable(item: Mapping[str, Any], classes: Iterable[type] 
 
 __all__ = [
     "JSON_FORM_VERSION",
+    "SIMPLE_LINEAR_SCHEDULES",
     "ReadSpace",
+    "SimpleLinearSchedule",
+    "SpaceTooLarge",
     "Unreadable",
     "class_name",
     "class_object_from_readable",
