@@ -578,8 +578,9 @@ class _Supervisor:
                 if worker.process.sentinel in ready:
                     self._reap(worker)
             now = time.monotonic()
-            if self.orphans and now - last_check >= 1.0:
+            if (self.orphans or self._stalled_candidates()) and now - last_check >= 1.0:
                 self._resolve_orphans()
+                self._resolve_stalled()
                 last_check = now
             self._hand_out()
             self._top_up()
@@ -606,8 +607,9 @@ class _Supervisor:
             _, worker.trial_id = message
 
     def _hand_out(self) -> None:
-        """Answer the ticket requests: yes while tickets remain; no once none can come back."""
-        while self.waiting and (self.remaining > 0 or not self.orphans):
+        """Answer the ticket requests: yes while tickets remain; no once none can come back (no dead worker's
+        trial pending, and no live worker in a trial, whose heartbeat may yet starve)."""
+        while self.waiting and (self.remaining > 0 or not (self.orphans or self._holders())):
             worker = self.waiting.pop(0)
             worker.holds_ticket = self.remaining > 0
             worker.denied = not worker.holds_ticket
@@ -652,9 +654,46 @@ class _Supervisor:
             self.closed = True  # not in a trial: nothing says that a new worker would fare better
             self.remaining += worker.holds_ticket
 
-    def _resolve_orphans(self) -> None:
+    def _holders(self) -> list[_WorkerProcess]:
+        """Live workers that hold a ticket (in a trial, or about to start one)."""
+        return [worker for worker in self.workers if worker.holds_ticket and worker.process.is_alive()]
+
+    def _stalled_candidates(self) -> list[_WorkerProcess]:
+        """With every ticket out and a worker waiting for one: the live workers in a trial, any of which may have
+        stopped beating (stopped, starved of CPU, swapped out) so that its trial goes stale and needs a retry."""
+        if not self.waiting or self.remaining > 0:
+            return []
+        return [worker for worker in self._holders() if worker.trial_id is not None]
+
+    def _resolve_stalled(self) -> None:
+        """Fail the stale trials of live workers and give their tickets to the retries: the worker that was
+        running one finds, when it goes on, that its trial was taken over, and gives back a ticket it no longer
+        holds."""
+        candidates = self._stalled_candidates()
+        if not candidates:
+            return
+        study = self._load_study()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            optuna.storages.fail_stale_trials(study)
+        for worker in candidates:
+            assert worker.trial_id is not None
+            trial = study._storage.get_trial(worker.trial_id)
+            if trial.state != TrialState.FAIL or "fail_reason" in trial.user_attrs:
+                continue  # running, or ended by the worker itself (it will ask for its next ticket)
+            worker.holds_ticket, worker.trial_id = False, None
+            if len(trial.system_attrs.get("retry_history", [])) < MAX_RETRY:
+                self.remaining += 1  # the retry takes the ticket
+
+    def _load_study(self) -> optuna.Study:
         if self._study is None:
             self._study = self.spec.load()
+        return self._study
+
+    def _resolve_orphans(self) -> None:
+        if not self.orphans:
+            return
+        self._study = self._load_study()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExperimentalWarning)
             optuna.storages.fail_stale_trials(self._study)  # what any worker does before its next trial
