@@ -775,7 +775,7 @@ gym.register("Evil-v0", entry_point="gymnasium.envs.classic_control:CartPoleEnv"
 def evil_module(tmp_path, monkeypatch) -> Callable[[Path, str], Path]:
     """``evil_module(folder, name)``: a module ``name`` in ``folder`` (made the working directory, and put on
     sys.path, as a downloaded folder run from is) whose import creates the returned marker file."""
-    imported: list[str] = []
+    before = dict(sys.modules)  # restored afterwards: a real library the test hides (rl_zoo3) comes back whole
 
     def make(folder: Path, name: str) -> Path:
         marker = tmp_path / f"{name}.imported"
@@ -787,14 +787,14 @@ def evil_module(tmp_path, monkeypatch) -> Callable[[Path, str], Path]:
         target.with_suffix(".py").write_text(EVIL_MODULE.format(marker=str(marker)))
         monkeypatch.chdir(folder)
         monkeypatch.syspath_prepend(str(folder))
-        imported.append(name)
         return marker
 
     yield make
-    for name in imported:  # a module the control imported must not stay for later tests
-        for loaded in [key for key in sys.modules if key == name or key.startswith(name.partition(".")[0] + ".")]:
-            sys.modules.pop(loaded, None)
-        sys.modules.pop(name.partition(".")[0], None)
+    # a module the control imported must not stay for later tests, and the modules of a library the test hid
+    # must be the same objects again (later tests hold references to them: rl_zoo3.utils.ALGOS)
+    for key in [key for key in sys.modules if key not in before]:
+        del sys.modules[key]
+    sys.modules.update(before)
     gym.registry.pop("Evil-v0", None)
 
 
