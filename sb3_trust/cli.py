@@ -83,13 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--n-envs",
         type=positive_int,
         metavar="K",
-        help="environments stepped together (default: the config's, else 1)",
+        help="environments stepped together (a3c: in each worker; default: the config's, else 1)",
     )
     train_parser.add_argument(
         "--n-workers",
         type=positive_int,
         metavar="K",
-        help="a3c: worker processes, each with its environment (the hyperparameter n_workers; default 2)",
+        help="a3c: worker processes, each with its --n-envs environments (the hyperparameter n_workers; default 2)",
     )
     train_parser.add_argument(
         "--vec-env", choices=list(VEC_ENVS), help="step the environments in one process or many (default: dummy)"

@@ -256,8 +256,11 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
         except ValueError as error:
             raise BadInput(f"invalid hyperparameters for {run.algo}: {error}") from error
     env = training_env(run)
+    hyperparameters = dict(run.hyperparameters)
+    if run.algo == "a3c" and run.n_envs != 1:
+        hyperparameters["envs_per_worker"] = run.n_envs  # training_env refused a second, different count
     try:
-        return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **run.hyperparameters)
+        return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **hyperparameters)
     except (ValueError, TypeError) as error:
         if isinstance(env, VecEnv):
             env.close()
@@ -265,14 +268,19 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
 
 
 def training_env(run: RunConfig) -> Any:
-    """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes one environment in each
-    worker process, the callable that makes it.
+    """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes its environments in each
+    worker process (``n_envs`` of them per worker: the hyperparameter ``envs_per_worker``), the callable that
+    makes one.
 
-    :raises BadInput: for A3C with ``n_envs`` other than 1 (its workers are ``n_workers``)
+    :raises BadInput: for A3C with both ``n_envs`` and a different ``envs_per_worker`` (neither 1)
     """
     if run.algo == "a3c":
-        if run.n_envs != 1:
-            raise BadInput(f"a3c steps one environment per worker: set --n-workers instead of n_envs={run.n_envs}")
+        per_worker = run.hyperparameters.get("envs_per_worker")
+        if run.n_envs != 1 and per_worker not in (None, 1, run.n_envs):
+            raise BadInput(
+                f"a3c's n_envs is its envs_per_worker: give one of them, not n_envs={run.n_envs} and "
+                f"envs_per_worker={per_worker}"
+            )
         return partial(open_env, run.env_id, run.env_wrappers)
     return make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
 

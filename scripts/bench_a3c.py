@@ -5,12 +5,13 @@ CSV row per run written as soon as it ends, so an interrupted benchmark resumes 
 already in the CSV are skipped):
 
 - ``throughput``: steps/s of a whole ``learn()`` (worker start-up included) and in steady state (from the first
-  step the callbacks see to the last), A3C with K workers against A2C with K environments in process
-  (``DummyVecEnv``) and in subprocesses (``SubprocVecEnv``); the same network and ``n_steps``.
+  step the callbacks see to the last), A3C with K workers of E environments each (``--envs-per-worker``; the
+  paper's A3C: 1) against A2C with K * E environments in process (``DummyVecEnv``) and in subprocesses
+  (``SubprocVecEnv``); the same network and ``n_steps``.
 - ``learning``: wall time and environment steps until the mean deterministic return of ``--eval-episodes``
   episodes (a separate environment, every ``--eval-freq`` steps) reaches the env's threshold, A3C with K
-  workers against A2C with K in-process environments at equal settings; evaluation time is not counted
-  (A3C's workers wait while the main process evaluates).
+  workers of E environments against A2C with K * E in-process environments at equal settings; evaluation
+  time is not counted (A3C's workers wait while the main process evaluates).
 
     python scripts/bench_a3c.py throughput --envs CartPole-v1 Pendulum-v1 --repeats 3 --csv docs/a3c-throughput.csv
     python scripts/bench_a3c.py learning --envs CartPole-v1 --seeds 0 1 2 3 4 --csv docs/a3c-learning.csv --append
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import os
 import statistics
 import sys
@@ -64,11 +66,12 @@ SETTINGS: dict[str, dict[str, Any]] = {
         policy_kwargs=dict(normalize_observations=True, normalize_rewards=True),
     ),
 }
+CONFIGS = ("a3c", "a2c-dummy", "a2c-subproc")
 CSV_FIELDS = {
-    "throughput": ["env", "config", "workers", "n_steps", "repeat", "steps", "whole_steps_per_s", "steady_steps_per_s",
-                   "start_s", "load_before", "commit"],
-    "learning": ["env", "algo", "workers", "seed", "threshold", "reached", "steps", "train_seconds",
-                 "last_eval", "budget", "load_before", "commit"],
+    "throughput": ["env", "config", "workers", "envs_per_worker", "n_steps", "repeat", "steps", "whole_steps_per_s",
+                   "steady_steps_per_s", "start_s", "load_before", "commit"],
+    "learning": ["env", "algo", "workers", "envs_per_worker", "seed", "threshold", "reached", "steps",
+                 "train_seconds", "last_eval", "budget", "load_before", "commit"],
 }  # fmt: skip
 
 
@@ -94,20 +97,21 @@ class Timing(BaseCallback):
         return True
 
 
-def build(config: str, env_id: str, workers: int, seed: int, settings: dict[str, Any]) -> Any:
-    """``a3c``: A3C with ``workers`` workers; ``a2c-dummy`` / ``a2c-subproc``: A2C with ``workers`` envs."""
+def build(config: str, env_id: str, workers: int, per_worker: int, seed: int, settings: dict[str, Any]) -> Any:
+    """``a3c``: A3C with ``workers`` workers of ``per_worker`` envs each; ``a2c-dummy`` / ``a2c-subproc``: A2C
+    with ``workers * per_worker`` envs."""
     kwargs = {**settings, "policy_kwargs": {**RMSPROP, **settings.get("policy_kwargs", {})}}
     if config == "a3c":
-        return A3C("MlpPolicy", env_id, n_workers=workers, seed=seed, **kwargs)
+        return A3C("MlpPolicy", env_id, n_workers=workers, envs_per_worker=per_worker, seed=seed, **kwargs)
     vec_env_cls = SubprocVecEnv if config == "a2c-subproc" else DummyVecEnv
-    env = make_vec_env(env_id, n_envs=workers, seed=seed, vec_env_cls=vec_env_cls)
+    env = make_vec_env(env_id, n_envs=workers * per_worker, seed=seed, vec_env_cls=vec_env_cls)
     return A2C("MlpPolicy", env, seed=seed, **kwargs)
 
 
-def run_throughput(env_id: str, config: str, workers: int, steps: int, n_steps: int) -> dict[str, Any]:
+def run_throughput(env_id: str, config: str, workers: int, per_worker: int, steps: int, n_steps: int) -> dict:
     load = load_average()
     start = time.perf_counter()
-    model = build(config, env_id, workers, 0, {**SETTINGS[env_id], "n_steps": n_steps})
+    model = build(config, env_id, workers, per_worker, 0, {**SETTINGS[env_id], "n_steps": n_steps})
     timing = Timing()
     model.learn(steps, callback=timing)
     end = time.perf_counter()
@@ -169,9 +173,11 @@ class TimeToThreshold(BaseCallback):
         return time.perf_counter() - self.started - self.eval_seconds
 
 
-def run_learning(env_id: str, algo: str, workers: int, seed: int, budget: int, args: argparse.Namespace) -> dict:
+def run_learning(
+    env_id: str, algo: str, workers: int, per_worker: int, seed: int, budget: int, args: argparse.Namespace
+) -> dict:
     load = load_average()
-    model = build("a3c" if algo == "a3c" else "a2c-dummy", env_id, workers, seed, SETTINGS[env_id])
+    model = build("a3c" if algo == "a3c" else "a2c-dummy", env_id, workers, per_worker, seed, SETTINGS[env_id])
     callback = TimeToThreshold(env_id, THRESHOLDS[env_id], args.eval_freq, args.eval_episodes, seed)
     model.learn(budget, callback=callback)
     reached = callback.reached_at
@@ -209,38 +215,39 @@ def append_row(path: Path, fields: list[str], row: dict[str, Any]) -> None:
 
 
 def throughput_table(rows: list[dict[str, str]]) -> str:
-    groups: dict[tuple[str, str, int, str], list[dict[str, str]]] = {}
+    groups: dict[tuple[str, str, int, int, str], list[dict[str, str]]] = {}
     for row in rows:
-        groups.setdefault((row["env"], row["workers"], int(row["n_steps"]), row["config"]), []).append(row)
+        key = (row["env"], row["workers"], int(row["envs_per_worker"]), int(row["n_steps"]), row["config"])
+        groups.setdefault(key, []).append(row)
     lines = [
-        "| env | K | n_steps | config | runs | whole learn() steps/s (median) | steady steps/s (median) "
+        "| env | K | E | n_steps | config | runs | whole learn() steps/s (median) | steady steps/s (median) "
         "| x A2C in process (steady) | start-up s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (env, workers, n_steps, config), group in sorted(groups.items()):
+    for (env, workers, per_worker, n_steps, config), group in sorted(groups.items()):
         steady = statistics.median(float(r["steady_steps_per_s"]) for r in group)
         whole = statistics.median(float(r["whole_steps_per_s"]) for r in group)
         start = statistics.median(float(r["start_s"]) for r in group)
-        reference = groups.get((env, workers, n_steps, "a2c-dummy"))
+        reference = groups.get((env, workers, per_worker, n_steps, "a2c-dummy"))
         ratio = ""
         if reference:
             ratio = f"{steady / statistics.median(float(r['steady_steps_per_s']) for r in reference):.2f}"
         lines.append(
-            f"| {env} | {workers} | {n_steps} | {config} | {len(group)} | {whole:.0f} | {steady:.0f} | {ratio} "
-            f"| {start:.1f} |"
+            f"| {env} | {workers} | {per_worker} | {n_steps} | {config} | {len(group)} | {whole:.0f} | {steady:.0f} "
+            f"| {ratio} | {start:.1f} |"
         )
     return "\n".join(lines)
 
 
 def learning_table(rows: list[dict[str, str]]) -> str:
-    groups: dict[tuple[str, str, str], list[dict[str, str]]] = {}
+    groups: dict[tuple[str, str, str, str], list[dict[str, str]]] = {}
     for row in rows:
-        groups.setdefault((row["env"], row["workers"], row["algo"]), []).append(row)
+        groups.setdefault((row["env"], row["workers"], row["envs_per_worker"], row["algo"]), []).append(row)
     lines = [
-        "| env | K | algo | seeds | reached | median s to threshold | median steps to threshold | per seed (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| env | K | E | algo | seeds | reached | median s to threshold | median steps to threshold | per seed (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for (env, workers, algo), group in sorted(groups.items()):
+    for (env, workers, per_worker, algo), group in sorted(groups.items()):
         done = [r for r in group if r["reached"] == "True"]
         seconds = statistics.median(float(r["train_seconds"]) for r in done) if done else float("nan")
         steps = statistics.median(int(r["steps"]) for r in done) if done else float("nan")
@@ -249,8 +256,8 @@ def learning_table(rows: list[dict[str, str]]) -> str:
             for r in sorted(group, key=lambda r: int(r["seed"]))
         )
         lines.append(
-            f"| {env} | {workers} | {algo} | {len(group)} | {len(done)}/{len(group)} | {seconds:.0f} | {steps:.0f} "
-            f"| {per_seed} |"
+            f"| {env} | {workers} | {per_worker} | {algo} | {len(group)} | {len(done)}/{len(group)} | {seconds:.0f} "
+            f"| {steps:.0f} | {per_seed} |"
         )
     return "\n".join(lines)
 
@@ -259,7 +266,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("mode", choices=["throughput", "learning"])
     parser.add_argument("--envs", nargs="+", default=["CartPole-v1"], choices=sorted(THRESHOLDS))
-    parser.add_argument("--workers", nargs="+", type=int, default=[1, 2], help="K: A3C workers = A2C envs")
+    parser.add_argument("--workers", nargs="+", type=int, default=[1, 2], help="K: A3C workers")
+    parser.add_argument(
+        "--envs-per-worker", nargs="+", type=int, default=[1], help="E: environments per A3C worker (A2C: K * E envs)"
+    )
     parser.add_argument("--steps", type=int, default=20_000, help="throughput: steps per run")
     parser.add_argument("--repeats", type=int, default=3, help="throughput: runs of each configuration")
     parser.add_argument(
@@ -291,42 +301,38 @@ def main(argv: list[str] | None = None) -> None:
     commit = git_commit()
     print(f"sb3-trust {sb3_trust.__version__} at {commit}; {cpu_model()}, {os.cpu_count()} cores", flush=True)
     if args.mode == "throughput":
-        done = {(r["env"], r["config"], r["workers"], r["n_steps"], r["repeat"]) for r in rows}
-        for repeat in range(args.repeats):
-            for env_id in args.envs:
-                for workers in args.workers:
-                    for n_steps in args.n_steps or [SETTINGS[env_id]["n_steps"]]:
-                        for config in ("a3c", "a2c-dummy", "a2c-subproc"):
-                            if (env_id, config, str(workers), str(n_steps), str(repeat)) in done:
-                                continue
-                            result = run_throughput(env_id, config, workers, args.steps, n_steps)
-                            row = dict(
-                                env=env_id,
-                                config=config,
-                                workers=workers,
-                                n_steps=n_steps,
-                                repeat=repeat,
-                                commit=commit,
-                                **result,
-                            )
-                            append_row(args.csv, fields, row)
-                            rows.append({k: str(v) for k, v in row.items()})
-                            print(row, flush=True)
+        done = {(r["env"], r["config"], r["workers"], r["envs_per_worker"], r["n_steps"], r["repeat"]) for r in rows}
+        runs = itertools.product(
+            range(args.repeats), args.envs, args.workers, args.envs_per_worker, args.n_steps or [None], CONFIGS
+        )
+        for repeat, env_id, workers, per_worker, n_steps, config in runs:
+            n_steps = n_steps or SETTINGS[env_id]["n_steps"]
+            if (env_id, config, str(workers), str(per_worker), str(n_steps), str(repeat)) in done:
+                continue
+            result = run_throughput(env_id, config, workers, per_worker, args.steps, n_steps)
+            row = dict(
+                env=env_id, config=config, workers=workers, envs_per_worker=per_worker, n_steps=n_steps,
+                repeat=repeat, commit=commit, **result,
+            )  # fmt: skip
+            append_row(args.csv, fields, row)
+            rows.append({k: str(v) for k, v in row.items()})
+            print(row, flush=True)
         print(throughput_table(rows))
     else:
-        done = {(r["env"], r["algo"], r["workers"], r["seed"]) for r in rows}
-        for seed in args.seeds:
-            for env_id in args.envs:
-                for workers in args.workers:
-                    for algo in ("a3c", "a2c"):
-                        if (env_id, algo, str(workers), str(seed)) in done:
-                            continue
-                        budget = args.budget or BUDGETS[env_id]
-                        result = run_learning(env_id, algo, workers, seed, budget, args)
-                        row = dict(env=env_id, algo=algo, workers=workers, seed=seed, commit=commit, **result)
-                        append_row(args.csv, fields, row)
-                        rows.append({k: str(v) for k, v in row.items()})
-                        print(row, flush=True)
+        done = {(r["env"], r["algo"], r["workers"], r["envs_per_worker"], r["seed"]) for r in rows}
+        for seed, env_id, workers, per_worker, algo in itertools.product(
+            args.seeds, args.envs, args.workers, args.envs_per_worker, ("a3c", "a2c")
+        ):
+            if (env_id, algo, str(workers), str(per_worker), str(seed)) in done:
+                continue
+            budget = args.budget or BUDGETS[env_id]
+            result = run_learning(env_id, algo, workers, per_worker, seed, budget, args)
+            row = dict(
+                env=env_id, algo=algo, workers=workers, envs_per_worker=per_worker, seed=seed, commit=commit, **result
+            )
+            append_row(args.csv, fields, row)
+            rows.append({k: str(v) for k, v in row.items()})
+            print(row, flush=True)
         print(learning_table(rows))
 
 

@@ -71,12 +71,16 @@ def _in_process_workers(model: A3C, n: int, total: int) -> list[_Worker]:
     return [_Worker(rank, spec, tensors, optimizer_state, channels) for rank in range(n)]
 
 
-# autograd (categorical), closed-form (Gaussian) and gSDE (autograd) gradients
-@pytest.mark.parametrize(("env_id", "use_sde"), [("CartPole-v1", False), ("Pendulum-v1", False), ("Pendulum-v1", True)])
-def test_worker_update_equals_a2c(env_id, use_sde):
+# autograd (categorical), closed-form (Gaussian) and gSDE (autograd) gradients; a worker with 3 environments
+# against A2C with 3
+@pytest.mark.parametrize(
+    ("env_id", "use_sde", "n_envs"),
+    [("CartPole-v1", False, 1), ("Pendulum-v1", False, 1), ("Pendulum-v1", True, 1), ("Pendulum-v1", False, 3)],
+)
+def test_worker_update_equals_a2c(env_id, use_sde, n_envs):
     kwargs = dict(n_steps=8, gamma=0.9, gae_lambda=0.95, ent_coef=0.01, vf_coef=0.4, max_grad_norm=0.5, use_sde=use_sde)
     policy_kwargs = dict(SMALL, normalize_observations=True)
-    model = A3C("MlpPolicy", env_id, n_workers=1, seed=3, policy_kwargs=policy_kwargs, **kwargs)
+    model = A3C("MlpPolicy", env_id, n_workers=1, envs_per_worker=n_envs, seed=3, policy_kwargs=policy_kwargs, **kwargs)
     (worker,) = _in_process_workers(model, 1, total=1000)
     shared_before = copy.deepcopy(model.policy.state_dict())
     # the worker's own steps, as update_once does them, with the A2C reference taken before the update
@@ -86,7 +90,9 @@ def test_worker_update_equals_a2c(env_id, use_sde):
     algo.collect_rollouts(algo.env, worker.callback, algo.rollout_buffer, algo.n_steps)
 
     # the reference: sb3-trust's A2C with the same settings (RMSprop as A3C's), parameters and rollout
-    a2c = A2C("MlpPolicy", env_id, seed=3, policy_kwargs=model.policy_kwargs, learning_rate=7e-4, **kwargs)
+    env = make_vec_env(env_id, n_envs=n_envs)
+    a2c = A2C("MlpPolicy", env, seed=3, policy_kwargs=model.policy_kwargs, learning_rate=7e-4, **kwargs)
+    assert algo.rollout_buffer.rewards.shape == (8, n_envs)
     a2c.policy.load_state_dict(algo.policy.state_dict())  # the statistics after this rollout's merge
     a2c.rollout_buffer = copy.deepcopy(algo.rollout_buffer)
     a2c.set_logger(Logger(folder=None, output_formats=[]))
@@ -128,6 +134,24 @@ def test_two_workers_updates_reach_shared_state():
     assert not th.equal(state["square_avg"], square_avg_first)
     # and the shared step counter holds both workers' steps: 2 updates of n_steps = 5
     assert first.ch.counter.value == 10
+
+
+def test_workers_with_several_environments():
+    model = A3C("MlpPolicy", "CartPole-v1", n_workers=2, envs_per_worker=3, seed=10, policy_kwargs=SMALL)
+    workers = _in_process_workers(model, 2, total=1000)
+    # worker k's environment j is seeded 10 + 3k + j: its first observation is that seed's reset
+    for k, worker in enumerate(workers):
+        assert worker.algo.env.num_envs == 3
+        for j in range(3):
+            expected, _ = gym.make("CartPole-v1").reset(seed=10 + 3 * k + j)
+            np.testing.assert_array_equal(worker.algo._last_obs[j], expected)
+    assert workers[0].update_once()
+    assert workers[1].update_once()
+    # each update reserves n_steps (5) steps of each of the 3 environments: 2 x 15
+    assert workers[0].ch.counter.value == 30
+    report = workers[0].pending[0]
+    assert report.rewards.shape == (5, 3)
+    assert len(report.infos[0]) == 3
 
 
 # --- whole runs ----------------------------------------------------------------------------------------------
@@ -176,6 +200,32 @@ def test_callbacks_see_every_step_and_statistics_are_shared(tmp_path):
     # the optimizer's shared step counter: 200 steps, less any increment lost to two workers adding at once
     steps = float(model.policy.optimizer.state[model.policy.action_net.weight]["step"])
     assert 180 <= steps <= 200
+    _assert_no_workers_left()
+
+
+class _EnvStepLog(_StepLog):
+    def __init__(self) -> None:
+        super().__init__()
+        self.pairs: list[tuple[int, int]] = []
+
+    def _on_step(self) -> bool:
+        self.pairs.append((self.locals["worker"], self.locals["env_index"]))
+        return super()._on_step()
+
+
+def test_callbacks_see_every_step_of_every_environment():
+    # 2 workers x 2 environments, 5-step rollouts: an update is 10 steps, 1000 steps are 100 updates
+    model = A3C("MlpPolicy", "CartPole-v1", n_workers=2, envs_per_worker=2, n_steps=5, seed=0, policy_kwargs=SMALL)
+    log = _EnvStepLog()
+    model.learn(1000, callback=log)
+    assert log.counts == list(range(1, 1001))  # one on_step per environment step, each shaped as one env's
+    assert model.num_timesteps == 1000
+    assert log.rollouts == 100
+    # within an update: step by step, each step's environments in order (worker, 0), (worker, 1)
+    first_worker = log.pairs[0][0]
+    assert log.pairs[:10] == [(first_worker, j) for _ in range(5) for j in (0, 1)]
+    assert {pair for pair in log.pairs} == {(k, j) for k in (0, 1) for j in (0, 1)}
+    assert len(model.ep_info_buffer) > 0  # episodes of every environment reach the main process's statistics
     _assert_no_workers_left()
 
 
@@ -346,6 +396,8 @@ def test_ctrl_c_stops_every_worker(tmp_path):
 def test_n_workers_must_be_a_positive_integer(n_workers):
     with pytest.raises(ValueError, match=r"^n_workers must be"):
         A3C("MlpPolicy", "CartPole-v1", n_workers=n_workers)
+    with pytest.raises(ValueError, match=r"^envs_per_worker must be"):
+        A3C("MlpPolicy", "CartPole-v1", envs_per_worker=n_workers)
 
 
 def test_more_workers_than_the_machine_can_start():
@@ -420,8 +472,21 @@ def test_command_line_bad_input(capsys):
     assert capsys.readouterr().err.strip() == (
         "sb3-trust: error: --n-workers is for --algo a3c (--algo ppo steps --n-envs environments)"
     )
-    assert main(["train", "--algo", "a3c", "--env", "CartPole-v1", "--n-envs", "2", "--n-timesteps", "10"]) == 2
-    assert "set --n-workers instead of n_envs=2" in capsys.readouterr().err
+    args = ["train", "--algo", "a3c", "--env", "CartPole-v1", "--n-envs", "2", "--n-timesteps", "10"]
+    assert main([*args, "-p", "envs_per_worker=3"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "sb3-trust: error: a3c's n_envs is its envs_per_worker: give one of them, not n_envs=2 and envs_per_worker=3"
+    )
+
+
+def test_n_envs_are_environments_per_worker():
+    from sb3_trust.training import build_model, resolve_run_config
+
+    run = resolve_run_config(algo="a3c", env_id="CartPole-v1", n_envs=3, seed=0)
+    model = build_model(run, device="cpu")
+    assert (model.n_workers, model.envs_per_worker) == (2, 3)
+    run = resolve_run_config(algo="a3c", env_id="CartPole-v1", overrides=["envs_per_worker=2"], seed=0)
+    assert build_model(run, device="cpu").envs_per_worker == 2
 
 
 def test_tuner_space():

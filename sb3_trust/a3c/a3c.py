@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import io
+import itertools
 import pathlib
 import pickle
 import resource
@@ -71,7 +72,7 @@ def _worker_env_source(env: Any) -> tuple[Callable[[], gym.Env] | None, Any]:
 
     An id is made in each worker (``gym.make``); a callable is called in each worker (and once here, for the
     spaces); a ``gymnasium.Env`` instance is copied to each worker by pickling (one that cannot be pickled is
-    refused: pass an id or a callable). A ``VecEnv`` is refused: each worker steps one environment of its own.
+    refused: pass an id or a callable). A ``VecEnv`` is refused: each worker makes its own environments.
     """
     if env is None:
         return None, None
@@ -81,7 +82,7 @@ def _worker_env_source(env: Any) -> tuple[Callable[[], gym.Env] | None, Any]:
         env = env.envs[0]
     if isinstance(env, VecEnv):
         raise ValueError(
-            "A3C makes one environment in each worker process: pass an env id, a callable that makes the "
+            "A3C makes the environments in each worker process: pass an env id, a callable that makes the "
             f"environment or a gymnasium.Env, not a VecEnv ({type(env).__name__})"
         )
     if isinstance(env, gym.Env):
@@ -106,18 +107,25 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
     Code: sb3-trust's A2C (:class:`sb3_trust.A2C`) for the rollout and the loss; PyTorch's Hogwild pattern
     (``share_memory_()``, torch.multiprocessing) for the asynchrony.
 
-    ``n_workers`` processes each make their own environment (seeded ``seed + k``) and policy copy. A worker
-    copies the shared parameters, runs ``n_steps`` steps, computes A2C's loss on them (same advantages, value
-    and entropy terms, time-limit bootstrapping and gradient clipping as :class:`sb3_trust.A2C`, whose code it
-    runs), and applies the gradient to the shared parameters without a lock, with an optimizer whose
-    statistics are shared too (RMSprop as in the paper, ``use_rms_prop=False``: Adam). ``total_timesteps``
-    counts environment steps over all workers (a shared counter; each update takes ``n_steps`` of them).
+    ``n_workers`` processes each make their own environment (seeded ``seed + k``; with ``envs_per_worker``
+    E > 1, E of them stepped together, seeded ``seed + k * E + j``) and policy copy. A worker copies the shared
+    parameters, runs ``n_steps`` steps, computes A2C's loss on them (same advantages, value and entropy terms,
+    time-limit bootstrapping and gradient clipping as :class:`sb3_trust.A2C`, whose code it runs), and applies
+    the gradient to the shared parameters without a lock, with an optimizer whose statistics are shared too
+    (RMSprop as in the paper, ``use_rms_prop=False``: Adam). ``total_timesteps`` counts environment steps over
+    all workers (a shared counter; each update takes ``n_steps * envs_per_worker`` of them).
+
+    The paper's A3C has one environment per worker (the default). More environments per worker batch each
+    forward pass, as A2C's ``n_envs`` does: on a machine with few cores, where A2C in one process already
+    batches its environments, that is what lets the workers' parallel simulation show (see the docs' A3C page
+    for the measurements).
 
     The main process keeps the model: ``self.policy`` holds the shared parameters (what ``predict`` and
     ``save`` use), and the callbacks, logger and progress bar run here, fed by the workers' reports: each
-    worker update is a rollout (``on_rollout_start``, then ``on_step`` for each of its steps with
-    ``num_timesteps`` advanced by one and ``new_obs``, ``rewards``, ``dones``, ``infos``, ``actions`` and
-    ``worker`` in ``locals``, shaped as a VecEnv of one environment, then ``on_rollout_end``). Reports arrive
+    worker update is a rollout (``on_rollout_start``, then ``on_step`` for each step of each of its
+    environments, step by step, with ``num_timesteps`` advanced by one and ``new_obs``, ``rewards``, ``dones``,
+    ``infos``, ``actions``, ``worker`` and ``env_index`` in ``locals``, shaped as a VecEnv of one environment,
+    then ``on_rollout_end``). Reports arrive
     in batches (every 20 ms per worker), so callbacks see a step a few milliseconds after it happened, and the
     shared counter runs ahead of ``num_timesteps`` by the steps in flight; when ``learn`` returns they agree.
     A callback that calls ``predict`` or ``save`` pauses the workers between two updates until it returns
@@ -137,8 +145,11 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
     :param env: The environment: an env id or a callable that makes it (made in each worker), or a
         ``gymnasium.Env`` that can be pickled (copied to each worker)
     :param n_workers: The number of worker processes (one per core uses every core)
+    :param envs_per_worker: The number of environments each worker steps together (one batched forward pass
+        per step; the paper's A3C: 1)
     :param learning_rate: The learning rate, constant or a schedule of the progress remaining (1 to 0)
-    :param n_steps: The number of steps each worker runs per update (the paper's t_max)
+    :param n_steps: The number of steps each worker runs per update (the paper's t_max), in each of its
+        environments
     :param gamma: Discount factor
     :param gae_lambda: GAE factor: 0 one-step TD advantages, 1 n-step returns
     :param ent_coef: Entropy coefficient of the loss
@@ -158,7 +169,7 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
     :param verbose: the verbosity level: 0 no output, 1 info, 2 debug
-    :param seed: Seed for the pseudo random generators (worker ``k`` uses ``seed + k``)
+    :param seed: Seed for the pseudo random generators (worker ``k`` uses ``seed + k * envs_per_worker``)
     :param device: ``"cpu"`` or ``"auto"`` (the shared parameters live in CPU shared memory)
     :param _init_setup_model: Whether or not to build the network at the creation of the instance
     """
@@ -174,6 +185,7 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
         policy: str | type[ActorCriticPolicy],
         env: GymEnv | str | Callable[[], gym.Env] | None,
         n_workers: int = 2,
+        envs_per_worker: int = 1,
         learning_rate: float | Schedule = 7e-4,
         n_steps: int = 5,
         gamma: float = 0.99,
@@ -203,6 +215,7 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
                 f"n_workers must be at most {available} on this machine (memory for about "
                 f"{WORKER_MEMORY_BYTES // 2**20} MB per worker process, and the process limit), got {n_workers}"
             )
+        check_number("envs_per_worker", envs_per_worker, low=1, integer=True)
         check_number("n_steps", n_steps, low=1, integer=True)
         check_number("gamma", gamma, low=0.0, high=1.0)
         check_number("gae_lambda", gae_lambda, low=0.0, high=1.0)
@@ -211,8 +224,10 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
         check_number("vf_coef", vf_coef, low=0.0)
         check_number("max_grad_norm", max_grad_norm, low=0.0, low_open=True, allow_none=True)
         check_bool("normalize_advantage", normalize_advantage)
-        if normalize_advantage and n_steps < 2:
-            raise ValueError("normalize_advantage needs n_steps >= 2 (a standard deviation of one sample)")
+        if normalize_advantage and n_steps * envs_per_worker < 2:
+            raise ValueError(
+                "normalize_advantage needs n_steps * envs_per_worker >= 2 (a standard deviation of one sample)"
+            )
         check_bool("use_rms_prop", use_rms_prop)
         check_number("sde_sample_freq", sde_sample_freq, low=-1, integer=True)
         check_number("rms_prop_eps", rms_prop_eps, low=0.0)
@@ -250,6 +265,7 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
             supported_action_spaces=(spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary),
         )
         self.n_workers = n_workers
+        self.envs_per_worker = envs_per_worker
         self.n_steps = n_steps
         self.gamma = gamma
         self.gae_lambda = gae_lambda
@@ -391,6 +407,7 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
             seed=first_seed,
             total_timesteps=self._total_timesteps,
             progress_total=self._total_timesteps,
+            envs_per_worker=self.envs_per_worker,
         )
 
     def _run(self, pool: WorkerPool, callback: BaseCallback) -> None:
@@ -411,20 +428,25 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
             report.new_obs, report.actions, report.clipped_actions, report.rewards, report.dones,
         )  # fmt: skip
         is_dict = isinstance(new_obs, dict)
-        for t in range(report.n_steps):
+        n_envs = rewards.shape[1]
+        # (step, environment) pairs in the order they ran; each is one step of a VecEnv of one environment
+        for t, j in itertools.product(range(report.n_steps), range(n_envs)):
             self.num_timesteps += 1
-            infos = report.infos[t]
-            step_dones = dones[t]
+            # one environment's row (rows of shape (1, ...)); with one environment per worker, the step's arrays
+            at: Any = t if n_envs == 1 else (t, slice(j, j + 1))
+            infos = report.infos[t] if n_envs == 1 else report.infos[t][j : j + 1]
+            step_dones = dones[at]
             callback.update_locals(
                 {
                     "self": self,
-                    "new_obs": {k: v[t] for k, v in new_obs.items()} if is_dict else new_obs[t],
-                    "actions": actions[t],
-                    "clipped_actions": clipped[t],
-                    "rewards": rewards[t],
+                    "new_obs": {k: v[at] for k, v in new_obs.items()} if is_dict else new_obs[at],
+                    "actions": actions[at],
+                    "clipped_actions": clipped[at],
+                    "rewards": rewards[at],
                     "dones": step_dones,
                     "infos": infos,
                     "worker": report.worker,
+                    "env_index": j,
                 }
             )
             keep_going = callback.on_step()

@@ -1,12 +1,12 @@
-"""One A3C worker process: its own environment and policy copy, A2C's loss, Hogwild steps on shared memory.
+"""One A3C worker process: its own environments and policy copy, A2C's loss, Hogwild steps on shared memory.
 
 A worker repeats (Mnih et al., 2016, Algorithm S3): copy the shared parameters into its policy; reserve
-``n_steps`` steps on the shared step counter (it stops when the run's total is reached); collect them with
-sb3-trust's rollout code (truncations bootstrapped, normalization statistics merged into the shared buffers
-under a lock); compute A2C's loss and gradient on them (:meth:`sb3_trust.A2C.loss_gradients`); clip it as A2C
-does; step the optimizer whose parameters and statistics live in shared memory, without a lock. What it did
-goes to the main process as reports (the steps' ``locals`` for the callbacks, the update's losses), sent in
-batches every :data:`REPORT_INTERVAL` seconds.
+``n_steps * envs_per_worker`` steps on the shared step counter (it stops when the run's total is reached);
+collect them with sb3-trust's rollout code (truncations bootstrapped, normalization statistics merged into the
+shared buffers under a lock); compute A2C's loss and gradient on them (:meth:`sb3_trust.A2C.loss_gradients`);
+clip it as A2C does; step the optimizer whose parameters and statistics live in shared memory, without a lock.
+What it did goes to the main process as reports (the steps' ``locals`` for the callbacks, the update's losses),
+sent in batches every :data:`REPORT_INTERVAL` seconds.
 
 The control word is written by the main process: :data:`RUN`, :data:`PAUSE` (a worker waits between two
 updates, so that the shared state is the result of whole updates, for a snapshot) or :data:`STOP`.
@@ -14,6 +14,7 @@ updates, so that the shared state is the result of whole updates, for a snapshot
 
 from __future__ import annotations
 
+import functools
 import multiprocessing as mp
 import signal
 import sys
@@ -33,6 +34,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.common.utils import explained_variance
+from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.patch_gym import _patch_env
 
 from sb3_trust.a2c.a2c import A2C
@@ -58,6 +60,8 @@ class WorkerSpec:
     """the shared counter's value at which the run ends"""
     progress_total: int
     """the step count the learning-rate schedule's progress is measured against (SB3's ``_total_timesteps``)"""
+    envs_per_worker: int = 1
+    """environments each worker steps together (a ``DummyVecEnv``; one batched forward pass per step)"""
 
 
 @dataclass
@@ -80,7 +84,8 @@ class Channels:
 
 @dataclass
 class UpdateReport:
-    """One update of one worker: its ``n_steps`` steps (the callbacks' ``locals``) and its losses."""
+    """One update of one worker: its ``n_steps`` steps of its ``envs_per_worker`` environments (the callbacks'
+    ``locals``, each array ``(n_steps, envs_per_worker, ...)``) and its losses."""
 
     worker: int
     new_obs: Any
@@ -197,8 +202,10 @@ class _Worker:
         self, rank: int, spec: WorkerSpec, tensors: dict[str, th.Tensor], optimizer_state: Any, ch: Channels
     ) -> None:
         self.rank, self.spec, self.ch = rank, spec, ch
-        seed = None if spec.seed is None else spec.seed + rank
-        env = make_monitored_env(spec.make_env)
+        n_envs = spec.envs_per_worker
+        # worker k's environment j is seeded seed + k * envs_per_worker + j (SB3's VecEnv seeding from the first)
+        seed = None if spec.seed is None else spec.seed + rank * n_envs
+        env = DummyVecEnv([functools.partial(make_monitored_env, spec.make_env)] * n_envs)
         self.algo = _WorkerA2C(
             spec.policy_class,
             env,
@@ -250,7 +257,7 @@ class _Worker:
             start = ch.counter.value
             if start >= spec.total_timesteps:
                 return False
-            ch.counter.value = start + n_steps
+            ch.counter.value = start + n_steps * spec.envs_per_worker
         lr = spec.lr_schedule(1.0 - start / spec.progress_total)
         for group in self.shared.optimizer.param_groups:
             group["lr"] = lr
