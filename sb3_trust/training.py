@@ -42,6 +42,7 @@ from stable_baselines3.common.logger import (
     TensorBoardOutputFormat,
     configure,
 )
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
@@ -210,10 +211,45 @@ def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
         env.close()
 
 
+class EndedOutsideMonitor(gym.Wrapper):
+    """Outermost, over the ``env_wrapper`` wrappers that SB3's ``make_vec_env`` puts outside ``Monitor``: an episode
+    that one of them ends (a ``TimeLimit`` shorter than the env's own, an early reset) is recorded by the
+    ``Monitor`` inside as if it had ended there (its return and length so far), so that ``info["episode"]``
+    is there at every episode's end. Without it such an episode is never reported: training's episode
+    statistics miss it and SB3's ``evaluate_policy``, which counts episodes by ``Monitor``'s reports, never
+    ends."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        inner: Any = env
+        while not isinstance(inner, Monitor) and isinstance(inner, gym.Wrapper):
+            inner = inner.env
+        self.monitor = inner if isinstance(inner, Monitor) else None
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        monitor = self.monitor
+        if (terminated or truncated) and "episode" not in info and monitor is not None and not monitor.needs_reset:
+            monitor.needs_reset = True
+            ep_rew, ep_len, elapsed = sum(monitor.rewards), len(monitor.rewards), time.time() - monitor.t_start
+            episode = {"r": round(ep_rew, 6), "l": ep_len, "t": round(elapsed, 6), **monitor.current_reset_info}
+            monitor.episode_returns.append(ep_rew)
+            monitor.episode_lengths.append(ep_len)
+            monitor.episode_times.append(elapsed)
+            info = {**info, "episode": episode}
+        return observation, reward, terminated, truncated, info
+
+
+def _wrapped(env: gym.Env, wrappers: tuple[WrapperSpec, ...]) -> gym.Env:
+    return EndedOutsideMonitor(wrap_env(env, wrappers))
+
+
 def make_env(
     env_id: str, *, n_envs: int = 1, seed: int | None = None, wrappers: tuple[WrapperSpec, ...] = (), vec_env="dummy"
 ) -> VecEnv:
-    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...) in a VecEnv, with
+    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...; the ``wrappers``
+    outside ``Monitor``, as SB3's and RL Zoo's ``make_vec_env`` put them, and :class:`EndedOutsideMonitor` over
+    them) in a VecEnv, with
     channel-last images transposed by SB3's ``VecTransposeImage`` (as the algorithms do to the env they train
     on), so that a model trained on images can be evaluated on it.
 
@@ -225,7 +261,7 @@ def make_env(
             env_id,
             n_envs=n_envs,
             seed=seed,
-            wrapper_class=partial(wrap_env, wrappers=wrappers) if wrappers else None,
+            wrapper_class=partial(_wrapped, wrappers=wrappers) if wrappers else None,
             vec_env_cls=VEC_ENVS[vec_env],
         )
     return BaseAlgorithm._wrap_env(env, monitor_wrapper=False)

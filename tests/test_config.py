@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch as th
 import yaml
@@ -279,3 +280,30 @@ def test_shipped_zoo_configs_build(algo):
         if key.startswith("Fetch"):
             assert run.policy == "MultiInputPolicy"
             assert run.hyperparameters["policy_kwargs"]["normalize_observations"] is True
+
+
+def test_episodes_ended_by_an_env_wrapper_are_reported():
+    """An ``env_wrapper`` TimeLimit of 50 steps on Pendulum-v1 (whose own limit is 200) sits outside Monitor,
+    as SB3's make_vec_env puts it: every episode is reported at 50 steps with the sum of its rewards, and
+    evaluation ends (before, evaluate_policy waited for a Monitor report that never came)."""
+    from sb3_trust.training import evaluate, make_env
+
+    wrappers = (("gymnasium.wrappers.TimeLimit", {"max_episode_steps": 50}),)
+    env = make_env("Pendulum-v1", seed=0, wrappers=wrappers)
+    env.reset()
+    total, reported = 0.0, []
+    for _ in range(120):
+        _, rewards, dones, infos = env.step(np.zeros((1, 1), dtype=np.float32))
+        total += float(rewards[0])
+        if dones[0]:
+            reported.append((infos[0]["episode"]["l"], infos[0]["episode"]["r"], total))
+            total = 0.0
+    assert [length for length, _, _ in reported] == [50, 50]
+    for _, episode_return, summed in reported:
+        assert episode_return == pytest.approx(summed, abs=1e-5)
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    result = evaluate(model, env, n_episodes=3)
+    assert result.n_episodes == 3
+    assert result.mean_length == 50.0
+    model.learn(128)  # training's episode statistics get them too: 128 steps hold 2 whole 50-step episodes
+    assert [episode["l"] for episode in model.ep_info_buffer][:2] == [50, 50]
