@@ -230,7 +230,10 @@ def test_callbacks_see_every_step_of_every_environment():
 
 
 def test_save_load_predicts_identically(tmp_path):
-    model = A3C("MlpPolicy", "Pendulum-v1", n_workers=2, seed=1, policy_kwargs=dict(SMALL, normalize_observations=True))
+    model = A3C(
+        "MlpPolicy", "Pendulum-v1", n_workers=2, envs_per_worker=2, seed=1,
+        policy_kwargs=dict(SMALL, normalize_observations=True),
+    )  # fmt: skip
     model.learn(1000)
     path = tmp_path / "a3c.zip"
     model.save(path)
@@ -240,7 +243,7 @@ def test_save_load_predicts_identically(tmp_path):
     for name, value in model.policy.state_dict().items():
         assert th.equal(value, loaded.policy.state_dict()[name]), name
     assert loaded.num_timesteps == 1000
-    assert loaded.n_workers == 2
+    assert (loaded.n_workers, loaded.envs_per_worker) == (2, 2)
     for name, value in model.policy.optimizer.state_dict()["state"][0].items():
         assert th.equal(th.as_tensor(value), th.as_tensor(loaded.policy.optimizer.state_dict()["state"][0][name]))
     # the loaded model trains on (its shared state is made again) and is not an A2C zip
