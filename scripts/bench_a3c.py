@@ -35,6 +35,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import cpu_model, git_commit
@@ -292,7 +293,11 @@ BUDGETS = {"CartPole-v1": 300_000, "Pendulum-v1": 500_000, "HalfCheetah-v5": 1_0
 
 
 def main(argv: list[str] | None = None) -> None:
+    # A2C in this process on one core, as each A3C worker is: one torch thread, one BLAS thread (NumPy's, which
+    # sb3-trust's NumPy actor calls; A2C with 16 HalfCheetah-v5 environments ran at 6,519 steps/s with one and
+    # 5,961 with two here)
     th.set_num_threads(1)
+    threadpool_limits(limits=1)
     args = parse_args(argv)
     fields = CSV_FIELDS[args.mode]
     if not args.append and args.csv.exists():
