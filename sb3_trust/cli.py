@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import asdict
 
 import torch as th
+from threadpoolctl import threadpool_limits
 
 from sb3_trust.arguments import (
     Parser,
@@ -331,9 +332,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The networks of on-policy robotics agents are small: one intra-op thread is faster than several
         # (measured here: with the default two threads on a busy 2-core machine a 256-unit layer took ~3 ms
         # instead of ~0.05 ms), and parallel runs or tuner workers then do not fight over cores.
-        # Set OMP_NUM_THREADS to choose another number (torch reads it at start-up).
+        # NumPy's BLAS (sb3-trust's NumPy actor multiplies with it during rollouts) likewise: A2C with 16
+        # HalfCheetah-v5 environments ran at 6,519 steps/s with one BLAS thread and 5,961 with two here.
+        # Set OMP_NUM_THREADS to choose another number (torch reads it at start-up, OpenBLAS too).
         if "OMP_NUM_THREADS" not in os.environ:
             th.set_num_threads(1)
+            threadpool_limits(limits=1, user_api="blas")
         return args.handler(args, argv)
     except BadInput as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)

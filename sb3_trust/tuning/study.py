@@ -53,6 +53,7 @@ from optuna.storages._heartbeat import BaseHeartbeat, get_heartbeat_thread
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import FrozenTrial, TrialState
 from sqlalchemy.exc import IntegrityError, ProgrammingError
+from threadpoolctl import threadpool_limits
 
 from sb3_trust.common.messages import first_line
 from sb3_trust.config import BadInput
@@ -368,7 +369,10 @@ def run_worker(
     on_trial_end: Callable[[optuna.Study, FrozenTrial], None] | None = None,
 ) -> None:
     """Run trials of the study until this command's budget, the study's ``max_trials`` or the deadline is spent."""
-    th.set_num_threads(1)  # the networks are small: one thread per worker is faster than several fighting
+    # the networks are small: one thread per worker (torch's, and NumPy's BLAS, which the rollouts' NumPy actor
+    # calls) is faster than several fighting over the cores
+    th.set_num_threads(1)
+    threadpool_limits(limits=1, user_api="blas")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = spec.load(worker=worker)
     while not _past(spec.deadline):
