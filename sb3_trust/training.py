@@ -42,6 +42,7 @@ from stable_baselines3.common.logger import (
     TensorBoardOutputFormat,
     configure,
 )
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
@@ -210,10 +211,45 @@ def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
         env.close()
 
 
+class EndedOutsideMonitor(gym.Wrapper):
+    """Outermost, over the ``env_wrapper`` wrappers that SB3's ``make_vec_env`` puts outside ``Monitor``: an episode
+    that one of them ends (a ``TimeLimit`` shorter than the env's own, an early reset) is recorded by the
+    ``Monitor`` inside as if it had ended there (its return and length so far), so that ``info["episode"]``
+    is there at every episode's end. Without it such an episode is never reported: training's episode
+    statistics miss it and SB3's ``evaluate_policy``, which counts episodes by ``Monitor``'s reports, never
+    ends."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        inner: Any = env
+        while not isinstance(inner, Monitor) and isinstance(inner, gym.Wrapper):
+            inner = inner.env
+        self.monitor = inner if isinstance(inner, Monitor) else None
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        monitor = self.monitor
+        if (terminated or truncated) and "episode" not in info and monitor is not None and not monitor.needs_reset:
+            monitor.needs_reset = True
+            ep_rew, ep_len, elapsed = sum(monitor.rewards), len(monitor.rewards), time.time() - monitor.t_start
+            episode = {"r": round(ep_rew, 6), "l": ep_len, "t": round(elapsed, 6), **monitor.current_reset_info}
+            monitor.episode_returns.append(ep_rew)
+            monitor.episode_lengths.append(ep_len)
+            monitor.episode_times.append(elapsed)
+            info = {**info, "episode": episode}
+        return observation, reward, terminated, truncated, info
+
+
+def _wrapped(env: gym.Env, wrappers: tuple[WrapperSpec, ...]) -> gym.Env:
+    return EndedOutsideMonitor(wrap_env(env, wrappers))
+
+
 def make_env(
     env_id: str, *, n_envs: int = 1, seed: int | None = None, wrappers: tuple[WrapperSpec, ...] = (), vec_env="dummy"
 ) -> VecEnv:
-    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...) in a VecEnv, with
+    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...; the ``wrappers``
+    outside ``Monitor``, as SB3's and RL Zoo's ``make_vec_env`` put them, and :class:`EndedOutsideMonitor` over
+    them) in a VecEnv, with
     channel-last images transposed by SB3's ``VecTransposeImage`` (as the algorithms do to the env they train
     on), so that a model trained on images can be evaluated on it.
 
@@ -225,7 +261,7 @@ def make_env(
             env_id,
             n_envs=n_envs,
             seed=seed,
-            wrapper_class=partial(wrap_env, wrappers=wrappers) if wrappers else None,
+            wrapper_class=partial(_wrapped, wrappers=wrappers) if wrappers else None,
             vec_env_cls=VEC_ENVS[vec_env],
         )
     return BaseAlgorithm._wrap_env(env, monitor_wrapper=False)
@@ -256,8 +292,11 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
         except ValueError as error:
             raise BadInput(f"invalid hyperparameters for {run.algo}: {error}") from error
     env = training_env(run)
+    hyperparameters = dict(run.hyperparameters)
+    if run.algo == "a3c" and run.n_envs != 1:
+        hyperparameters["envs_per_worker"] = run.n_envs  # training_env refused a second, different count
     try:
-        return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **run.hyperparameters)
+        return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **hyperparameters)
     except (ValueError, TypeError) as error:
         if isinstance(env, VecEnv):
             env.close()
@@ -265,14 +304,19 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
 
 
 def training_env(run: RunConfig) -> Any:
-    """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes one environment in each
-    worker process, the callable that makes it.
+    """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes its environments in each
+    worker process (``n_envs`` of them per worker: the hyperparameter ``envs_per_worker``), the callable that
+    makes one.
 
-    :raises BadInput: for A3C with ``n_envs`` other than 1 (its workers are ``n_workers``)
+    :raises BadInput: for A3C with both ``n_envs`` and a different ``envs_per_worker`` (neither 1)
     """
     if run.algo == "a3c":
-        if run.n_envs != 1:
-            raise BadInput(f"a3c steps one environment per worker: set --n-workers instead of n_envs={run.n_envs}")
+        per_worker = run.hyperparameters.get("envs_per_worker")
+        if run.n_envs != 1 and per_worker not in (None, 1, run.n_envs):
+            raise BadInput(
+                f"a3c's n_envs is its envs_per_worker: give one of them, not n_envs={run.n_envs} and "
+                f"envs_per_worker={per_worker}"
+            )
         return partial(open_env, run.env_id, run.env_wrappers)
     return make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
 
