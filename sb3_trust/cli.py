@@ -334,10 +334,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # instead of ~0.05 ms), and parallel runs or tuner workers then do not fight over cores.
         # NumPy's BLAS (sb3-trust's NumPy actor multiplies with it during rollouts) likewise: A2C with 16
         # HalfCheetah-v5 environments ran at 6,519 steps/s with one BLAS thread and 5,961 with two here.
-        # Set OMP_NUM_THREADS to choose another number (torch reads it at start-up, OpenBLAS too).
+        # Set OMP_NUM_THREADS (OPENBLAS_NUM_THREADS, MKL_NUM_THREADS for BLAS alone) to choose another number.
         if "OMP_NUM_THREADS" not in os.environ:
             th.set_num_threads(1)
-            threadpool_limits(limits=1, user_api="blas")
+            if not {"OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"} & set(os.environ):
+                threadpool_limits(limits=1, user_api="blas")
         return args.handler(args, argv)
     except BadInput as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)

@@ -188,18 +188,38 @@ def resolve_run_config(
     hyperparameters.update(resolved.hyperparameters)
     hyperparameters["policy_kwargs"] = {**(hyperparameters.get("policy_kwargs") or {}), **resolved.policy_kwargs}
     wrappers = resolved.env_wrappers or ()
+    count = n_envs or resolved.n_envs or 1
+    if algo == "a3c":  # its workers make the environments: n_envs of them each
+        hyperparameters["envs_per_worker"] = a3c_envs_per_worker(count, resolved.hyperparameters.get("envs_per_worker"))
+        count = 1
     policy = default_policy(env_id, wrappers)  # makes the environment: a failure is reported before any output
     return RunConfig(
         algo=algo,
         env_id=env_id,
         policy=resolved.policy or policy,
         n_timesteps=n_timesteps or resolved.n_timesteps or DEFAULT_N_TIMESTEPS,
-        n_envs=n_envs or resolved.n_envs or 1,
+        n_envs=count,
         hyperparameters=hyperparameters,
         env_wrappers=wrappers,
         seed=seed,
         vec_env=vec_env,
     )
+
+
+def a3c_envs_per_worker(n_envs: int, envs_per_worker: int | None) -> int:
+    """A3C's environments per worker: an entry's or ``--n-envs``'s ``n_envs`` is its ``envs_per_worker``, since it
+    makes its environments in its workers.
+
+    :param n_envs: the run's ``n_envs`` (1: not given)
+    :param envs_per_worker: the ``envs_per_worker`` given explicitly, ``None`` if none was
+    :raises BadInput: if both are given and differ
+    """
+    if n_envs != 1 and envs_per_worker is not None and envs_per_worker != n_envs:
+        raise BadInput(
+            f"a3c's n_envs is its envs_per_worker: give one of them, not n_envs={n_envs} and "
+            f"envs_per_worker={envs_per_worker}"
+        )
+    return n_envs if n_envs != 1 else (envs_per_worker or 1)
 
 
 def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
@@ -229,7 +249,9 @@ class EndedOutsideMonitor(gym.Wrapper):
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
         observation, reward, terminated, truncated, info = self.env.step(action)
         monitor = self.monitor
-        if (terminated or truncated) and "episode" not in info and monitor is not None and not monitor.needs_reset:
+        # Monitor ended the episode itself iff it needs a reset (an env that reuses its info dict may still
+        # carry an earlier episode's "episode" key, so that key says nothing)
+        if (terminated or truncated) and monitor is not None and not monitor.needs_reset:
             monitor.needs_reset = True
             ep_rew, ep_len, elapsed = sum(monitor.rewards), len(monitor.rewards), time.time() - monitor.t_start
             episode = {"r": round(ep_rew, 6), "l": ep_len, "t": round(elapsed, 6), **monitor.current_reset_info}
@@ -242,6 +264,16 @@ class EndedOutsideMonitor(gym.Wrapper):
 
 def _wrapped(env: gym.Env, wrappers: tuple[WrapperSpec, ...]) -> gym.Env:
     return EndedOutsideMonitor(wrap_env(env, wrappers))
+
+
+def open_monitored_env(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> gym.Env:
+    """One environment as :func:`make_env` builds each of its own: ``gym.make``, ``Monitor``, the wrappers, then
+    :class:`EndedOutsideMonitor` (A3C's workers make theirs with it).
+
+    :raises BadInput: as :func:`open_env`
+    """
+    env: gym.Env = Monitor(open_env(env_id))
+    return _wrapped(env, wrappers) if wrappers else env
 
 
 def make_env(
@@ -293,7 +325,7 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
             raise BadInput(f"invalid hyperparameters for {run.algo}: {error}") from error
     env = training_env(run)
     hyperparameters = dict(run.hyperparameters)
-    if run.algo == "a3c" and run.n_envs != 1:
+    if run.algo == "a3c" and run.n_envs != 1:  # a RunConfig made by hand (resolve_run_config moves it already)
         hyperparameters["envs_per_worker"] = run.n_envs  # training_env refused a second, different count
     try:
         return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **hyperparameters)
@@ -308,16 +340,12 @@ def training_env(run: RunConfig) -> Any:
     worker process (``n_envs`` of them per worker: the hyperparameter ``envs_per_worker``), the callable that
     makes one.
 
-    :raises BadInput: for A3C with both ``n_envs`` and a different ``envs_per_worker`` (neither 1)
+    :raises BadInput: for A3C with ``n_envs`` and a different ``envs_per_worker`` (other than its default, 1)
     """
     if run.algo == "a3c":
         per_worker = run.hyperparameters.get("envs_per_worker")
-        if run.n_envs != 1 and per_worker not in (None, 1, run.n_envs):
-            raise BadInput(
-                f"a3c's n_envs is its envs_per_worker: give one of them, not n_envs={run.n_envs} and "
-                f"envs_per_worker={per_worker}"
-            )
-        return partial(open_env, run.env_id, run.env_wrappers)
+        a3c_envs_per_worker(run.n_envs, None if per_worker == 1 else per_worker)
+        return partial(open_monitored_env, run.env_id, run.env_wrappers)
     return make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
 
 
@@ -604,7 +632,8 @@ def resume(
     model = checkpoint.model
     steps = checkpoint.num_timesteps
     print(f"sb3-trust: resuming from {path} (step {steps} of {checkpoint.total_timesteps})", file=sys.stderr)
-    n_steps, n_envs = getattr(model, "n_steps", 1), model.n_envs
+    # an A3C update takes n_steps steps of each of the envs_per_worker environments of one worker
+    n_steps, n_envs = getattr(model, "n_steps", 1), model.n_envs * getattr(model, "envs_per_worker", 1)
     logger = _continued_logger(folder, steps, log_stdout=log_stdout, iterations=steps // (n_steps * n_envs))
     model.set_logger(logger)
     restore_logger_values(logger, checkpoint.logger_values)

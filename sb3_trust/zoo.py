@@ -44,7 +44,7 @@ import optuna
 from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_trust.config import BadInput, RunConfig, load_zoo_file, parse_entry, select_entry, to_zoo_entry, zoo_yaml
-from sb3_trust.training import DEFAULT_N_TIMESTEPS, algorithm_class, check_env_id, default_policy
+from sb3_trust.training import DEFAULT_N_TIMESTEPS, a3c_envs_per_worker, algorithm_class, check_env_id, default_policy
 from sb3_trust.tuning.spaces import TASK_SPACES, SearchSpace, SpaceContext
 
 PROG = "python -m sb3_trust.zoo"
@@ -132,13 +132,22 @@ def translate_entry(path: str | Path, *, algo: str, env_id: str) -> dict[str, An
                 f"{', '.join(sorted(ZOO_SCHEDULE_KEYS))}, not {name}"
             )
     wrappers = entry.env_wrappers or ()
+    hyperparameters = {**entry.hyperparameters, "policy_kwargs": entry.policy_kwargs}
+    n_envs = entry.n_envs or 1
+    if algo == "a3c" and n_envs != 1:
+        # rl_zoo3 would make a VecEnv of n_envs, which A3C refuses: as for sb3-trust train, it is envs_per_worker
+        try:
+            hyperparameters["envs_per_worker"] = a3c_envs_per_worker(n_envs, hyperparameters.get("envs_per_worker"))
+        except BadInput as error:
+            raise BadInput(f"{path} entry {key}: {error}") from error
+        n_envs = 1
     run = RunConfig(
         algo=algo,
         env_id=env_id,
         policy=entry.policy or default_policy(env_id, wrappers),
         n_timesteps=entry.n_timesteps or DEFAULT_N_TIMESTEPS,
-        n_envs=entry.n_envs or 1,
-        hyperparameters={**entry.hyperparameters, "policy_kwargs": entry.policy_kwargs},
+        n_envs=n_envs,
+        hyperparameters=hyperparameters,
         env_wrappers=wrappers,
     )
     try:

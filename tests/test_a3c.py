@@ -482,14 +482,26 @@ def test_command_line_bad_input(capsys):
     )
 
 
-def test_n_envs_are_environments_per_worker():
+def test_n_envs_are_environments_per_worker(tmp_path):
+    from sb3_trust.config import BadInput
     from sb3_trust.training import build_model, resolve_run_config
+    from sb3_trust.zoo import translate_entry
 
     run = resolve_run_config(algo="a3c", env_id="CartPole-v1", n_envs=3, seed=0)
+    # the run holds it as the hyperparameter (config.yml, --resume): the workers' count, not a VecEnv's
+    assert (run.n_envs, run.hyperparameters["envs_per_worker"]) == (1, 3)
     model = build_model(run, device="cpu")
     assert (model.n_workers, model.envs_per_worker) == (2, 3)
     run = resolve_run_config(algo="a3c", env_id="CartPole-v1", overrides=["envs_per_worker=2"], seed=0)
     assert build_model(run, device="cpu").envs_per_worker == 2
+    # an explicit envs_per_worker, 1 included, that differs from n_envs is refused
+    with pytest.raises(BadInput, match=r"^a3c.s n_envs is its envs_per_worker: give one of them, not n_envs=3 and"):
+        resolve_run_config(algo="a3c", env_id="CartPole-v1", n_envs=3, overrides=["envs_per_worker=1"])
+    # rl_zoo3 gets the same: an entry with n_envs 4 becomes 4 environments per worker, rl_zoo3's n_envs 1
+    config = tmp_path / "a3c.yml"
+    config.write_text("CartPole-v1:\n  n_envs: 4\n  n_workers: 2\n")
+    entry = translate_entry(config, algo="a3c", env_id="CartPole-v1")
+    assert (entry["n_envs"], entry["envs_per_worker"]) == (1, 4)
 
 
 def test_tuner_space():

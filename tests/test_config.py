@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
 import yaml
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
@@ -307,3 +309,37 @@ def test_episodes_ended_by_an_env_wrapper_are_reported():
     assert result.mean_length == 50.0
     model.learn(128)  # training's episode statistics get them too: 128 steps hold 2 whole 50-step episodes
     assert [episode["l"] for episode in model.ep_info_buffer][:2] == [50, 50]
+
+
+def test_a_wrapper_ended_episode_is_reported_even_if_the_env_reuses_its_info_dict():
+    """An env that returns one info dict every step carries Monitor's "episode" key from its first episode on:
+    an episode that an outer TimeLimit ends later is still recorded (Monitor's own state decides, not the key)."""
+    from sb3_trust.training import EndedOutsideMonitor
+
+    class SameInfo(gym.Wrapper):
+        def __init__(self, env):
+            super().__init__(env)
+            self.info = {}
+
+        def step(self, action):
+            observation, reward, terminated, truncated, info = self.env.step(action)
+            self.info.update(info)
+            return observation, reward, terminated, truncated, self.info
+
+    monitor = Monitor(SameInfo(gym.make("Pendulum-v1")))
+    env = EndedOutsideMonitor(gym.wrappers.TimeLimit(monitor, max_episode_steps=30))
+    env.reset(seed=0)
+    lengths = []
+    for _ in range(90):
+        _, _, terminated, truncated, info = env.step(np.zeros(1, dtype=np.float32))
+        if terminated or truncated:
+            lengths.append(info["episode"]["l"])
+            env.reset()
+    assert lengths == [30, 30, 30]
+    assert monitor.get_episode_lengths() == [30, 30, 30]
+    # no Monitor in the chain: the wrapper passes everything through
+    bare = EndedOutsideMonitor(gym.wrappers.TimeLimit(gym.make("Pendulum-v1"), max_episode_steps=5))
+    bare.reset(seed=0)
+    for _ in range(5):
+        *_, info = bare.step(np.zeros(1, dtype=np.float32))
+    assert "episode" not in info

@@ -2,7 +2,7 @@
 #   sb3-trust train --algo a3c --env CartPole-v1 --config zoo_configs/a3c.yml --n-workers 2
 # RL Zoo's own train with sb3-trust's A3C (pip install 'sb3-trust[zoo]'):
 #   python -m sb3_trust.zoo --algo trust_a3c --env CartPole-v1 --conf-file zoo_configs/a3c.yml
-# n_workers is A3C's number of worker processes (one environment each); n_envs stays 1.
+# n_workers is A3C's number of worker processes; n_envs (or envs_per_worker) the environments each steps together.
 # `normalize: true` is sb3-trust's in-model normalization, its statistics shared by the workers and saved in the zip.
 
 # The specification's default preset (sb3_trust.presets "default", mapped as for A2C). Not measured.

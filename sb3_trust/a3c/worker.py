@@ -180,12 +180,12 @@ def run_worker(rank: int, spec_bytes: bytes, tensors: dict[str, th.Tensor], opti
     stop; report an exception (then exit with status 1) instead of printing it."""
     # Ctrl-C reaches the whole process group: the main process alone handles it (and stops the workers)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # one core per worker: torch's threads and NumPy's BLAS threads (the rollout's NumPy actor multiplies
-    # matrices with it), else every worker's BLAS threads spin on every core (two HalfCheetah-v5 workers of 8
-    # environments each ran at half the steps/s of one worker on this 2-core machine)
-    th.set_num_threads(1)
-    threadpool_limits(limits=1)
     try:
+        # one core per worker: torch's threads and NumPy's BLAS threads (the rollout's NumPy actor multiplies
+        # matrices with it), else every worker's BLAS threads spin on every core (two HalfCheetah-v5 workers of
+        # 8 environments each ran at half the steps/s of one worker on this 2-core machine)
+        th.set_num_threads(1)
+        threadpool_limits(limits=1)
         spec: WorkerSpec = cloudpickle.loads(spec_bytes)
         _Worker(rank, spec, tensors, optimizer_state, ch).run()
     except BaseException as error:

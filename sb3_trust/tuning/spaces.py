@@ -686,7 +686,8 @@ def a3c_task_space(context: SpaceContext) -> tuple[Dimension, ...]:
     shared optimizer (RMSprop, as in the paper, or Adam) as A3C's own ``use_rms_prop`` argument."""
     a2c = [d for d in a2c_task_space(context) if d.name not in ("n_steps", "optimizer_class")]
     top = None if context.n_timesteps is None else context.n_timesteps // MIN_UPDATES
-    n_steps = [n for n in A3C_N_STEPS if top is None or n <= top] or [A3C_N_STEPS[0]]
+    # a worker's update takes n_steps steps of each of its environments (--n-envs: envs_per_worker)
+    n_steps = [n for n in A3C_N_STEPS if top is None or n * context.n_envs <= top] or [A3C_N_STEPS[0]]
     return (_choice("n_steps", n_steps), *a2c, _choice("use_rms_prop", (True, False)))
 
 
