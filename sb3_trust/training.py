@@ -326,7 +326,8 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
     env = training_env(run)
     hyperparameters = dict(run.hyperparameters)
     if run.algo == "a3c" and run.n_envs != 1:  # a RunConfig made by hand (resolve_run_config moves it already)
-        hyperparameters["envs_per_worker"] = run.n_envs  # training_env refused a second, different count
+        per_worker = hyperparameters.get("envs_per_worker")
+        hyperparameters["envs_per_worker"] = a3c_envs_per_worker(run.n_envs, None if per_worker == 1 else per_worker)
     try:
         return ALGORITHMS[run.algo](run.policy, env, seed=run.seed, device=device, **hyperparameters)
     except (ValueError, TypeError) as error:
@@ -337,14 +338,8 @@ def build_model(run: RunConfig, *, device: str = "auto") -> BaseAlgorithm:
 
 def training_env(run: RunConfig) -> Any:
     """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes its environments in each
-    worker process (``n_envs`` of them per worker: the hyperparameter ``envs_per_worker``), the callable that
-    makes one.
-
-    :raises BadInput: for A3C with ``n_envs`` and a different ``envs_per_worker`` (other than its default, 1)
-    """
+    worker process (``envs_per_worker`` of them), the callable that makes one."""
     if run.algo == "a3c":
-        per_worker = run.hyperparameters.get("envs_per_worker")
-        a3c_envs_per_worker(run.n_envs, None if per_worker == 1 else per_worker)
         return partial(open_monitored_env, run.env_id, run.env_wrappers)
     return make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
 
