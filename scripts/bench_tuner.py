@@ -35,12 +35,14 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import multiprocessing as mp
 import os
 import subprocess
 import sys
 import tempfile
 import time
 from collections.abc import Iterable, Mapping
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -245,6 +247,14 @@ def _jsonable(hyperparameters: Mapping[str, Any]) -> dict[str, Any]:
 # --- re-evaluation ------------------------------------------------------------------------------------------
 
 
+def _one_thread() -> None:
+    """A re-evaluation process: one torch thread and one BLAS thread, as the tuners' own workers."""
+    from threadpoolctl import threadpool_limits
+
+    th.set_num_threads(1)
+    threadpool_limits(limits=1, user_api="blas")
+
+
 def evaluate(model: Any, env: Any, n_episodes: int) -> tuple[float, float | None]:
     from sb3_trust.training import evaluate as evaluate_model
 
@@ -350,11 +360,22 @@ def compare(args: argparse.Namespace) -> None:
                      "n_evaluations": args.n_evaluations, "commit": commit}
                 )  # fmt: skip
                 print(f"{task.name} {tuner}: tuned in {found['wall_seconds']:.0f} s", flush=True)
-            for seed in seeds:
-                if rows.find(kind="reevaluation", task=task.name, tuner=tuner, seed=seed, **budget):
-                    continue
-                reevaluate = reevaluate_sb3_trust if tuner == "sb3-trust" else reevaluate_rl_zoo
-                mean, success, seconds = reevaluate(task, config_file.read_text(), seed, args.episodes)
+        # the re-evaluations are single-threaded runs: both tuners' at once, --n-jobs at a time
+        units = [
+            (tuner, seed, (configs / f"{task.algo}_{task.env_id}_{tuner}.txt").read_text())
+            for tuner in args.tuners
+            for seed in seeds
+            if not rows.find(kind="reevaluation", task=task.name, tuner=tuner, seed=seed, **budget)
+        ]
+        with ProcessPoolExecutor(args.n_jobs, mp_context=mp.get_context("spawn"), initializer=_one_thread) as pool:
+            futures = {
+                pool.submit(reevaluate_sb3_trust if tuner == "sb3-trust" else reevaluate_rl_zoo,
+                            task, config, seed, args.episodes): (tuner, seed)
+                for tuner, seed, config in units
+            }  # fmt: skip
+            for future in as_completed(futures):
+                tuner, seed = futures[future]
+                mean, success, seconds = future.result()
                 rows.add(
                     {**common, **budget, "kind": "reevaluation", "tuner": tuner, "seed": seed,
                      "reevaluated_return": mean, "success_rate": success, "train_seconds": seconds, "commit": commit}
@@ -367,7 +388,7 @@ def compare(args: argparse.Namespace) -> None:
 
 def compare_table(rows: list[dict[str, str]], order: Iterable[Task]) -> str:
     lines = [
-        f"commit {rows[0]['commit'] if rows else '?'}, {cpu_model()}",
+        f"commit {', '.join(dict.fromkeys(row['commit'] for row in rows)) or '?'}, {cpu_model()}",
         "",
         "| task | start | trials x steps | sb3-trust: re-evaluated (mean) | RL Zoo: re-evaluated (mean) | "
         "difference, 95% interval | success rate (sb3-trust / RL Zoo) | wall time, s (sb3-trust / RL Zoo) | "
