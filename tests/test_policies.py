@@ -35,6 +35,38 @@ def test_closed_form_log_prob_and_entropy_equal_sb3_distributions(action_space):
     assert sampled.shape == (32, *action_space.shape)
 
 
+@pytest.mark.parametrize("n_actions", [2, 5])
+@pytest.mark.parametrize("rows", [1, 16])
+def test_categorical_rollout_draws_are_sb3s_draws(n_actions: int, rows: int):
+    """The rollout's categorical sampler skips building torch's Categorical; from the same generator state it
+    must draw the very actions SB3's CategoricalDistribution draws (else a seeded run would diverge from the
+    first step). Logits include a near-certain action (30 apart) and a row of ties."""
+    from stable_baselines3.common.distributions import CategoricalDistribution
+
+    from sb3_trust.common.distributions import categorical_sample
+
+    ours = TrustActorCriticPolicy(BOX, spaces.Discrete(n_actions), lambda _: 1e-3)
+    obs = th.as_tensor(np.stack([BOX.sample() for _ in range(rows)]))
+    logits = th.randn(200, rows, n_actions, generator=th.Generator().manual_seed(rows))
+    logits[0, 0, 0] += 30.0
+    logits[1] = 0.0
+    for step_logits in logits:
+        th.manual_seed(7)
+        reference = CategoricalDistribution(n_actions).proba_distribution(step_logits).sample()
+        th.manual_seed(7)
+        assert th.equal(categorical_sample(step_logits), reference)
+    with th.no_grad():
+        th.manual_seed(3)
+        reference_actions = ours.get_distribution(obs).get_actions(deterministic=False)
+        reference_next = th.rand(1)
+        th.manual_seed(3)
+        actions = ours.sample_actions(obs)
+        next_draw = th.rand(1)
+    assert th.equal(actions, reference_actions)
+    assert actions.shape == (rows,)
+    assert th.equal(next_draw, reference_next)  # the generator is left where SB3 leaves it
+
+
 def test_running_mean_std_merges_batches_exactly():
     data = np.random.default_rng(0).normal(3.0, 2.0, size=(1000, 2))
     rms = RunningMeanStd((2,))

@@ -53,6 +53,16 @@ def categorical_log_prob_entropy(logits: th.Tensor, actions: th.Tensor) -> tuple
     return log_prob, entropy
 
 
+def categorical_sample(logits: th.Tensor) -> th.Tensor:
+    """One action per row of ``logits``, the draw of ``torch.distributions.Categorical(logits=logits).sample()``
+    (SB3's ``CategoricalDistribution``) bit for bit: the same normalization, the same probabilities, the same
+    ``torch.multinomial`` call on the generator, without building the distribution and validating its arguments
+    (a third of the time for one row)."""
+    normalized = logits - logits.logsumexp(dim=-1, keepdim=True)
+    probs = th.softmax(normalized, dim=-1)
+    return th.multinomial(probs.reshape(-1, probs.shape[-1]), 1, True).T.reshape(probs.shape[:-1])
+
+
 # --- Fisher metric of the distribution with respect to its own parameters --------------------------------
 
 MetricFn = Callable[[list[th.Tensor]], list[th.Tensor]]

@@ -35,7 +35,12 @@ from stable_baselines3.common.torch_layers import (
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_trust.common.distributions import categorical_log_prob_entropy, gaussian_entropy, gaussian_log_prob
+from sb3_trust.common.distributions import (
+    categorical_log_prob_entropy,
+    categorical_sample,
+    gaussian_entropy,
+    gaussian_log_prob,
+)
 from sb3_trust.common.normalization import ObservationNormalizer, RewardScaler, RunningMeanStd
 
 SPEC_ACTOR_CRITIC_ARCH: dict[str, list[int]] = {"pi": [256, 256], "vf": [256, 256]}
@@ -598,7 +603,10 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         """Stochastic actions from the actor alone (no critic pass), as used during rollout collection (for the
         distributions other than the state-independent Gaussian, whose noise :class:`GaussianRolloutNoise`
         draws)."""
-        actions = self._get_action_dist_from_latent(self._latent_pi(obs)).get_actions(deterministic=False)
+        latent_pi = self._latent_pi(obs)
+        if self._is_categorical:  # SB3's draw without building the distribution (categorical_sample)
+            return categorical_sample(self.action_net(latent_pi)).reshape((-1, *self.action_space.shape))  # type: ignore[misc]
+        actions = self._get_action_dist_from_latent(latent_pi).get_actions(deterministic=False)
         return actions.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
 
     def evaluate_actions(self, obs: PyTorchObs, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
