@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import multiprocessing
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -390,6 +391,29 @@ def test_ctrl_c_stops_every_worker(tmp_path):
     assert stderr.strip().splitlines()[-1] == "KeyboardInterrupt"
     # the workers were joined (reaped) before the main process left: none is still there
     assert not any(Path(f"/proc/{pid}").exists() for pid in workers)
+
+
+def test_a_script_without_a_main_guard_gets_told_to_add_one(tmp_path):
+    """With spawn, each worker imports the main script: without ``if __name__ == "__main__":`` the worker runs
+    the script's training code itself and dies (exit status 1) before its work starts. The error says so."""
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "from sb3_trust.a3c import A3C\n"
+        "A3C('MlpPolicy', 'CartPole-v1', n_workers=1, policy_kwargs=dict(net_arch=[8])).learn(1_000)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    result = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1
+    last = result.stderr.strip().splitlines()[-1]
+    assert re.fullmatch(
+        r"sb3_trust\.a3c\.pool\.WorkerError: A3C worker 0 \(pid \d+\) exited with status 1 before it started, "
+        r"while it imported the main module \(its traceback is above\); with the 'spawn' start method every worker "
+        r"imports the script that called learn\(\), so that script must start training under "
+        r'`if __name__ == "__main__":`',
+        last,
+    ), last
+    # the worker's own traceback, above it, is Python's explanation
+    assert "bootstrapping phase" in result.stderr
 
 
 # --- bad input -----------------------------------------------------------------------------------------------

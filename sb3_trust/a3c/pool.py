@@ -86,6 +86,7 @@ class WorkerPool:
         start_method: str = "spawn",
     ) -> None:
         ctx = mp.get_context(start_method)
+        self.start_method = start_method
         self.channels = Channels(
             counter=ctx.Value("q", counter_start),
             control=ctx.RawValue("i", RUN),
@@ -111,6 +112,9 @@ class WorkerPool:
             for rank in range(n_workers)
         ]
         self.finished: set[int] = set()
+        #: workers that reached ``run_worker`` (sent "started"): a death before it happened while the worker
+        #: imported the main module
+        self.started: set[int] = set()
         self.paused = False
         self._stash: deque[tuple[str, int, Any]] = deque()
         self._closed = False
@@ -189,9 +193,12 @@ class WorkerPool:
         except queue.Empty:
             return
         while True:
-            if message[0] == "done":
-                self.finished.add(message[1])
-            self._stash.append(message)
+            if message[0] == "started":
+                self.started.add(message[1])
+            else:
+                if message[0] == "done":
+                    self.finished.add(message[1])
+                self._stash.append(message)
             try:
                 message = reports.get_nowait()
             except queue.Empty:
@@ -206,7 +213,14 @@ class WorkerPool:
                 for kind, sender, payload in self._stash:
                     if kind == "error" and sender == rank:
                         self._raise_worker_error(rank, payload)
-                raise WorkerError(f"A3C worker {rank} (pid {process.pid}) {death_cause(code)}", worker=rank)
+                message = f"A3C worker {rank} (pid {process.pid}) {death_cause(code)}"
+                if code == 1 and rank not in self.started:
+                    message += (
+                        " before it started, while it imported the main module (its traceback is above); with the "
+                        f"'{self.start_method}' start method every worker imports the script that called learn(), "
+                        'so that script must start training under `if __name__ == "__main__":`'
+                    )
+                raise WorkerError(message, worker=rank)
             if code == 0 and rank not in self.finished:
                 self._read(timeout=0.2)
                 if rank not in self.finished:

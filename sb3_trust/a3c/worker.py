@@ -181,6 +181,7 @@ def run_worker(rank: int, spec_bytes: bytes, tensors: dict[str, th.Tensor], opti
     # Ctrl-C reaches the whole process group: the main process alone handles it (and stops the workers)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
+        ch.reports.put(("started", rank, None))  # past the main module's import (pool.WorkerPool.started)
         # one core per worker: torch's threads and NumPy's BLAS threads (the rollout's NumPy actor multiplies
         # matrices with it), else every worker's BLAS threads spin on every core (two HalfCheetah-v5 workers of
         # 8 environments each ran at half the steps/s of one worker on this 2-core machine)
