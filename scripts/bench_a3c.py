@@ -307,9 +307,14 @@ def main(argv: list[str] | None = None) -> None:
     print(f"sb3-trust {sb3_trust.__version__} at {commit}; {cpu_model()}, {os.cpu_count()} cores", flush=True)
     if args.mode == "throughput":
         done = {(r["env"], r["config"], r["workers"], r["envs_per_worker"], r["n_steps"], r["repeat"]) for r in rows}
-        runs = itertools.product(
-            range(args.repeats), args.envs, args.workers, args.envs_per_worker, args.n_steps or [None], CONFIGS
-        )
+        # the configurations' order turns with each repetition, so none always runs right after another (a run
+        # after 32 SubprocVecEnv processes starts on a machine still settling)
+        runs = [
+            (repeat, *setting, config)
+            for repeat in range(args.repeats)
+            for setting in itertools.product(args.envs, args.workers, args.envs_per_worker, args.n_steps or [None])
+            for config in CONFIGS[repeat % len(CONFIGS) :] + CONFIGS[: repeat % len(CONFIGS)]
+        ]
         for repeat, env_id, workers, per_worker, n_steps, config in runs:
             n_steps = n_steps or SETTINGS[env_id]["n_steps"]
             if (env_id, config, str(workers), str(per_worker), str(n_steps), str(repeat)) in done:
