@@ -26,6 +26,7 @@ from stable_baselines3.common.logger import Logger
 
 from sb3_trust import A2C
 from sb3_trust.a3c import A3C, WorkerError
+from sb3_trust.a3c.infos import unpack_infos
 from sb3_trust.a3c.worker import RUN, Channels, _Worker
 
 SMALL = dict(net_arch=[32, 32])
@@ -152,7 +153,45 @@ def test_workers_with_several_environments():
     assert workers[0].ch.counter.value == 30
     report = workers[0].pending[0]
     assert report.rewards.shape == (5, 3)
-    assert len(report.infos[0]) == 3
+    assert len(unpack_infos(report.infos)[0]) == 3
+
+
+def _same(a, b) -> bool:
+    """Equal values of the exact same types, arrays by value, dict keys in the same order."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and np.array_equal(a, b)
+    return a == b
+
+
+def test_packed_infos_come_back_equal_in_value_type_and_order():
+    import pickle
+
+    from sb3_trust.a3c.infos import PackedInfos, pack_infos
+
+    def step_info(x: float) -> dict:  # HalfCheetah-v5's info, then SB3's truncation flag
+        return {"x_position": np.float64(x), "x_velocity": np.float64(-x), "reward_ctrl": np.float32(x / 3),
+                "steps": 7, "ok": np.bool_(x > 0), "TimeLimit.truncated": False}  # fmt: skip
+
+    infos = [[step_info(t + 0.1 * j) for j in range(3)] for t in range(4)]
+    # an episode's end in env 1 at step 2: Monitor's episode, SB3's keys, in their own order
+    infos[2][1] = {**step_info(9.0), "episode": {"r": 1.5, "l": 10, "t": 0.2}, "TimeLimit.truncated": True,
+                   "terminal_observation": np.arange(3.0)}  # fmt: skip
+    infos[3][0] = {"x_position": 1.0, **{k: v for k, v in step_info(1.0).items() if k != "x_position"}}  # float
+    packed = pack_infos(infos)
+    assert isinstance(packed, PackedInfos)
+    assert sorted(packed.others) == [2 * 3 + 1, 3 * 3 + 0]  # kept whole: other keys, another type
+    assert _same(unpack_infos(pickle.loads(pickle.dumps(packed))), infos)
+    # a first dict holding an array is sent as it is; so are empty lists; dicts without keys round-trip
+    with_array = [[{"contact": np.zeros(2)}]]
+    assert pack_infos(with_array) is with_array
+    assert pack_infos([]) == []
+    assert _same(unpack_infos(pack_infos([[{}, {}], [{}, {"a": 1}]])), [[{}, {}], [{}, {"a": 1}]])
 
 
 # --- whole runs ----------------------------------------------------------------------------------------------

@@ -26,6 +26,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from sb3_trust.a3c.infos import unpack_infos
 from sb3_trust.a3c.policies import MlpPolicy, MultiInputPolicy
 from sb3_trust.a3c.pool import WorkerError, WorkerPool
 from sb3_trust.a3c.shared import init_optimizer_state, share_module, share_optimizer
@@ -429,12 +430,13 @@ class A3C(SafeLoadMixin, BaseAlgorithm):
         )  # fmt: skip
         is_dict = isinstance(new_obs, dict)
         n_envs = rewards.shape[1]
+        step_infos = unpack_infos(report.infos)
         # (step, environment) pairs in the order they ran; each is one step of a VecEnv of one environment
         for t, j in itertools.product(range(report.n_steps), range(n_envs)):
             self.num_timesteps += 1
             # one environment's row (rows of shape (1, ...)); with one environment per worker, the step's arrays
             at: Any = t if n_envs == 1 else (t, slice(j, j + 1))
-            infos = report.infos[t] if n_envs == 1 else report.infos[t][j : j + 1]
+            infos = step_infos[t] if n_envs == 1 else step_infos[t][j : j + 1]
             step_dones = dones[at]
             callback.update_locals(
                 {

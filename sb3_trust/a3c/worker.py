@@ -39,6 +39,7 @@ from stable_baselines3.common.vec_env.patch_gym import _patch_env
 from threadpoolctl import threadpool_limits
 
 from sb3_trust.a2c.a2c import A2C
+from sb3_trust.a3c.infos import PackedInfos, pack_infos
 from sb3_trust.a3c.shared import attach_optimizer_state, attach_tensors
 
 RUN, PAUSE, STOP = 0, 1, 2
@@ -94,7 +95,8 @@ class UpdateReport:
     clipped_actions: np.ndarray
     rewards: np.ndarray
     dones: np.ndarray
-    infos: list[list[dict[str, Any]]]
+    infos: list[list[dict[str, Any]]] | PackedInfos
+    """each step's ``infos``, packed for pickling (:mod:`sb3_trust.a3c.infos`)"""
     losses: dict[str, float] = field(default_factory=dict)
     stepped: bool = True
 
@@ -302,7 +304,7 @@ class _Worker:
                 clipped_actions=np.stack([r[2] for r in rows]),
                 rewards=np.stack([r[3] for r in rows]),
                 dones=np.stack([r[4] for r in rows]),
-                infos=[r[5] for r in rows],
+                infos=pack_infos([r[5] for r in rows]),
                 losses=losses,
                 stepped=stepped,
             )
