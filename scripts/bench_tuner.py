@@ -28,6 +28,7 @@ LunarLanderContinuous-v3 (``pip install "gymnasium[box2d]"``); nothing in sb3-tr
     python scripts/bench_tuner.py compare --tiny --output /tmp/bench     # end to end in minutes
     python scripts/bench_tuner.py search --append                        # sampler and pruner
     python scripts/bench_tuner.py table --output docs/tuner              # the tables of the rows so far
+    python scripts/bench_tuner.py table --output docs/tuner --write README.md docs/tuning.md   # ... into the docs
 """
 
 from __future__ import annotations
@@ -532,6 +533,10 @@ def main() -> None:
     parser.add_argument("--first-repeat", type=int, default=0, help="search: start at this repeat")
     parser.add_argument("--output", type=Path, default=RESULTS)
     parser.add_argument("--append", action="store_true", help="keep the CSV's rows and skip their units")
+    parser.add_argument(
+        "--write", nargs="+", type=Path, metavar="FILE",
+        help=f"table: also write the compare table between {TABLE_START} and {TABLE_END} in each FILE",
+    )  # fmt: skip
     args = parser.parse_args()
     if args.tiny:
         args.seeds = min(args.seeds, 2)
@@ -557,6 +562,26 @@ def tables(args: argparse.Namespace) -> None:
         path = args.output / name
         if path.exists():
             print(make(Rows(path, columns, append=True).rows), end="\n\n")
+    compare_rows = args.output / "tuner.csv"
+    for target in args.write or ():
+        if not compare_rows.exists():
+            sys.exit(f"--write: no {compare_rows} to make the table from")
+        table = compare_table(Rows(compare_rows, COMPARE_COLUMNS, append=True).rows, TASKS)
+        write_between_markers(target, table)
+        print(f"wrote the table into {target}")
+
+
+TABLE_START, TABLE_END = "<!-- tuner-table:start -->", "<!-- tuner-table:end -->"
+
+
+def write_between_markers(path: Path, text: str) -> None:
+    """Replace what lies between :data:`TABLE_START` and :data:`TABLE_END` in ``path`` with ``text``."""
+    content = path.read_text(encoding="utf-8")
+    start, end = content.find(TABLE_START), content.find(TABLE_END)
+    if start < 0 or end < start:
+        sys.exit(f"--write: {path} has no {TABLE_START} ... {TABLE_END} block")
+    head, tail = content[: start + len(TABLE_START)], content[end:]
+    path.write_text(f"{head}\n{text}\n{tail}", encoding="utf-8")
 
 
 if __name__ == "__main__":
