@@ -18,7 +18,8 @@ the best objective each study found and its wall time.
 Results go to ``scripts/results/tuner.csv`` (``search``: ``tuner_search.csv``), one row per finished unit (a
 study, or one re-evaluated seed), written as it finishes; ``--append`` keeps the rows there and skips their units,
 so an interrupted run loses at most the unit it was in. The found configs are kept beside the CSV
-(``tuner_configs/``), so a resumed run re-evaluates them without tuning again. Markdown tables go to
+(``tuner_configs/``, each study's trials beside them as ``*_trials.csv``), so a resumed run re-evaluates them
+without tuning again. Markdown tables go to
 ``tuner.md`` / ``tuner_search.md``.
 
 rl_zoo3 is a benchmark-only dependency (``pip install rl_zoo3 pandas``), and so is Box2D for
@@ -197,6 +198,7 @@ def tune_sb3_trust(task: Task, args: argparse.Namespace, folder: Path) -> dict[s
         "n_complete": complete,
         "n_pruned": pruned,
         "config": (output / "best.yml").read_text(),
+        "trials": study.trials_dataframe().to_csv(index=False),
     }
 
 
@@ -227,6 +229,7 @@ def tune_rl_zoo(task: Task, args: argparse.Namespace, folder: Path) -> dict[str,
         "n_complete": complete,
         "n_pruned": pruned,
         "config": json.dumps({"entry": entry, "found": _jsonable(hyperparameters)}),
+        "trials": study.trials_dataframe().to_csv(index=False),
     }
 
 
@@ -356,6 +359,8 @@ def compare(args: argparse.Namespace) -> None:
                     tune = tune_sb3_trust if tuner == "sb3-trust" else tune_rl_zoo
                     found = tune(task, args, Path(scratch))
                 config_file.write_text(found.pop("config"))
+                # every trial's parameters and value, for reading why a study found what it found
+                config_file.with_name(f"{config_file.stem}_trials.csv").write_text(found.pop("trials"))
                 rows.add(
                     {**common, **budget, **found, "kind": "tune", "tuner": tuner,
                      "n_evaluations": args.n_evaluations, "commit": commit}
