@@ -604,7 +604,9 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         distributions other than the state-independent Gaussian, whose noise :class:`GaussianRolloutNoise`
         draws)."""
         latent_pi = self._latent_pi(obs)
-        if self._is_categorical:  # SB3's draw without building the distribution (categorical_sample)
+        # SB3's draw without building the distribution (categorical_sample); checked here, not at construction,
+        # so a distribution object replaced since is the one that samples
+        if type(self.action_dist) is CategoricalDistribution:
             return categorical_sample(self.action_net(latent_pi)).reshape((-1, *self.action_space.shape))  # type: ignore[misc]
         actions = self._get_action_dist_from_latent(latent_pi).get_actions(deterministic=False)
         return actions.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
