@@ -4,13 +4,19 @@
 trials of the same steps with the same parallel jobs, each with its own defaults otherwise (sb3-trust: the task
 search, its default sampler and pruner; RL Zoo: its sampler for the algorithm, TPE, the median pruner), from the
 same start: each from its own shipped entry for the env where both ship one (sb3-trust's ``zoo_configs/``, RL
-Zoo's ``hyperparams/``), both from library defaults where they do not (sb3-trust's ``default`` preset, which is
-its constructor defaults, and an RL Zoo entry naming only the policy). Then each found configuration is trained
+Zoo's ``hyperparams/``; sb3-trust's trial 0 is its entry as ``sb3-trust train --config`` trains it), both from
+library defaults where they do not (sb3-trust's ``default`` preset, which for PPO is its constructor defaults, and
+an RL Zoo entry naming only the policy). Then each found configuration is trained
 again on 5 fresh seeds (never used while tuning) with its own library (sb3-trust's through
 ``sb3_trust.training``; RL Zoo's with SB3's or sb3-contrib's algorithm, as ``rl_zoo3.train`` builds it) for the
 same steps, and evaluated deterministically over 10 episodes on a separate environment. The table gives the mean
 over seeds, the 95% bootstrap interval of the difference (sb3-trust minus RL Zoo), the success rate where the env
 reports one, and each tuner's wall time.
+
+``ablate``: which change decides a task. sb3-trust's found configuration retrained on the same fresh seeds with
+one or more hyperparameters changed (``--variants use_sde=true target_kl=0.01``), or its shipped entry as it is
+(``entry``, its trial 0), or RL Zoo's found configuration trained by sb3-trust's algorithm (``rl-zoo``),
+beside both found configurations (rows in ``tuner_ablation.csv``).
 
 ``search``: small sb3-trust studies under each sampler and pruner, repeated with different seeds, on cheap tasks:
 the best objective each study found and its wall time.
@@ -28,6 +34,7 @@ LunarLanderContinuous-v3 (``pip install "gymnasium[box2d]"``); nothing in sb3-tr
     python scripts/bench_tuner.py compare --append                       # the README's table (hours)
     python scripts/bench_tuner.py compare --tiny --output /tmp/bench     # end to end in minutes
     python scripts/bench_tuner.py search --append                        # sampler and pruner
+    python scripts/bench_tuner.py ablate --tasks trpo:Pendulum-v1 --variants entry use_sde=true --output docs/tuner
     python scripts/bench_tuner.py table --output docs/tuner              # the tables of the rows so far
     python scripts/bench_tuner.py table --output docs/tuner --write README.md docs/tuning.md   # ... into the docs
 """
@@ -178,8 +185,8 @@ def tune_sb3_trust(task: Task, args: argparse.Namespace, folder: Path) -> dict[s
     output = folder / "sb3_trust"
     start = ["--config", str(ROOT / "zoo_configs" / f"{task.algo}.yml")] if both_ship_an_entry(task) else []
     command = [
-        sys.executable, "-m", "sb3_trust.tuning", "--algo", task.algo, "--env", task.env_id, "--preset", "default",
-        *start, "--n-trials", str(task.n_trials), "--n-timesteps", str(task.n_timesteps),
+        sys.executable, "-m", "sb3_trust.tuning", "--algo", task.algo, "--env", task.env_id, *start,
+        "--n-trials", str(task.n_trials), "--n-timesteps", str(task.n_timesteps),
         "--n-evaluations", str(args.n_evaluations), "--n-eval-episodes", str(args.eval_episodes),
         "--n-jobs", str(args.n_jobs), "--output", str(output), "--study-name", "bench", "--no-progress-bar",
         "--device", "cpu",
@@ -330,6 +337,20 @@ def reevaluate_rl_zoo(task: Task, config: str, seed: int, episodes: int) -> tupl
     return mean, success, seconds
 
 
+def run_parallel(
+    jobs: Mapping[Any, tuple[Any, Task, str, int]], n_jobs: int, episodes: int
+) -> Iterable[tuple[Any, tuple[float, float | None, float]]]:
+    """Run re-evaluations ``key: (function, task, config, seed)`` in ``n_jobs`` single-threaded processes;
+    ``(key, result)`` as each finishes."""
+    with ProcessPoolExecutor(n_jobs, mp_context=mp.get_context("spawn"), initializer=_one_thread) as pool:
+        futures = {
+            pool.submit(function, task, config, seed, episodes): key
+            for key, (function, task, config, seed) in jobs.items()
+        }
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+
 def bootstrap_difference(a: list[float], b: list[float], *, n: int = 10_000, seed: int = 0) -> tuple[float, float]:
     """95% percentile bootstrap interval of ``mean(a) - mean(b)``, the seeds of each side resampled."""
     rng = np.random.default_rng(seed)
@@ -373,20 +394,16 @@ def compare(args: argparse.Namespace) -> None:
             for seed in seeds
             if not rows.find(kind="reevaluation", task=task.name, tuner=tuner, seed=seed, **budget)
         ]
-        with ProcessPoolExecutor(args.n_jobs, mp_context=mp.get_context("spawn"), initializer=_one_thread) as pool:
-            futures = {
-                pool.submit(reevaluate_sb3_trust if tuner == "sb3-trust" else reevaluate_rl_zoo,
-                            task, config, seed, args.episodes): (tuner, seed)
-                for tuner, seed, config in units
-            }  # fmt: skip
-            for future in as_completed(futures):
-                tuner, seed = futures[future]
-                mean, success, seconds = future.result()
-                rows.add(
-                    {**common, **budget, "kind": "reevaluation", "tuner": tuner, "seed": seed,
-                     "reevaluated_return": mean, "success_rate": success, "train_seconds": seconds, "commit": commit}
-                )  # fmt: skip
-                print(f"{task.name} {tuner} seed {seed}: {mean:.1f}", flush=True)
+        jobs = {
+            (tuner, seed): (reevaluate_sb3_trust if tuner == "sb3-trust" else reevaluate_rl_zoo, task, config, seed)
+            for tuner, seed, config in units
+        }
+        for (tuner, seed), (mean, success, seconds) in run_parallel(jobs, args.n_jobs, args.episodes):
+            rows.add(
+                {**common, **budget, "kind": "reevaluation", "tuner": tuner, "seed": seed,
+                 "reevaluated_return": mean, "success_rate": success, "train_seconds": seconds, "commit": commit}
+            )  # fmt: skip
+            print(f"{task.name} {tuner} seed {seed}: {mean:.1f}", flush=True)
     table = compare_table(rows.rows, tasks)
     print(table)
     (args.output / "tuner.md").write_text(table + "\n")
@@ -435,6 +452,124 @@ def compare_table(rows: list[dict[str, str]], order: Iterable[Task]) -> str:
             f"| {name} | {any_tune['start']} | {budget} | {means[0]} | {means[1]} | {difference} | {success} | "
             f"{walls} | {objectives} |"
         )
+    return "\n".join(lines)
+
+
+# --- ablation: which change decides a task -------------------------------------------------------------------
+
+ABLATION_COLUMNS = [
+    "task", "variant", "n_timesteps", "seed", "reevaluated_return", "success_rate", "train_seconds", "commit",
+]  # fmt: skip
+
+
+def python_call(value: Any) -> str:
+    """``policy_kwargs`` as RL Zoo's YAML writes it: ``{"net_arch": [64], "activation_fn": "nn.ReLU"}`` ->
+    ``dict(net_arch=[64], activation_fn=nn.ReLU)``."""
+    if isinstance(value, dict):
+        return "dict(" + ", ".join(f"{key}={python_call(item)}" for key, item in value.items()) + ")"
+    if isinstance(value, list):
+        return "[" + ", ".join(python_call(item) for item in value) + "]"
+    return str(value)
+
+
+def ablation_config(task: Task, found: str, variant: str, folder: Path) -> str:
+    """The config text a variant trains: ``entry`` is sb3-trust's shipped entry for the env (its trial 0),
+    ``rl-zoo`` RL Zoo's found configuration trained by sb3-trust's algorithm; otherwise
+    ``KEY=VALUE[,KEY=VALUE...]`` (YAML values) changes sb3-trust's found configuration."""
+    if variant == "rl-zoo":  # RL Zoo's found configuration, on top of its entry, trained by sb3-trust
+        found_file = Path(folder) / f"{task.algo}_{task.env_id}_rl-zoo.txt"
+        if not found_file.exists():
+            sys.exit(f"ablate: no {found_file}: run compare for {task.name} first")
+        data = json.loads(found_file.read_text())
+        entry = {**data["entry"], **data["found"]}
+        if isinstance(entry.get("policy_kwargs"), dict):
+            entry["policy_kwargs"] = python_call(entry["policy_kwargs"])
+        return yaml.safe_dump({task.env_id: entry}, sort_keys=False)
+    if variant == "entry":
+        path = ROOT / "zoo_configs" / f"{task.algo}.yml"
+        if task.env_id not in (yaml.safe_load(path.read_text()) or {}):
+            sys.exit(f"ablate: {path.name} ships no entry for {task.env_id}; variants are KEY=VALUE,... there")
+        return path.read_text()
+    data = yaml.safe_load(found)
+    entry = data[task.env_id]
+    for pair in variant.split(","):
+        key, sep, value = pair.partition("=")
+        if not sep or key.strip() not in entry:
+            sys.exit(
+                f"ablate: variant {pair!r} must be KEY=VALUE with a KEY of the found config "
+                f"({', '.join(sorted(entry))}), or 'entry' or 'rl-zoo'"
+            )
+        entry[key.strip()] = yaml.safe_load(value)
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+def ablate(args: argparse.Namespace) -> None:
+    if not args.tasks or not args.variants:
+        sys.exit("ablate: name the task (--tasks ALGO:ENV, one or more) and --variants (entry or KEY=VALUE,...)")
+    known = {task.name: task for task in TASKS}
+    unknown = [name for name in args.tasks if name not in known]
+    if unknown:
+        sys.exit(f"ablate: unknown task {', '.join(unknown)}; the tasks are {', '.join(known)}")
+    rows = Rows(args.output / "tuner_ablation.csv", ABLATION_COLUMNS, append=args.append)
+    commit = os.environ.get("SB3_TRUST_BENCH_COMMIT") or git_commit()
+    seeds = [FRESH_SEED + k for k in range(args.seeds)]  # the compare's re-evaluation seeds
+    for name in args.tasks:
+        task = known[name]
+        found_file = args.output / "tuner_configs" / f"{task.algo}_{task.env_id}_sb3-trust.txt"
+        if not found_file.exists():
+            sys.exit(f"ablate: no {found_file}: run compare for {name} first")
+        jobs = {
+            (variant, seed): (
+                reevaluate_sb3_trust,
+                task,
+                ablation_config(task, found_file.read_text(), variant, found_file.parent),
+                seed,
+            )
+            for variant in args.variants
+            for seed in seeds
+            if not rows.find(task=name, variant=variant, n_timesteps=task.n_timesteps, seed=seed)
+        }
+        for (variant, seed), (mean, success, seconds) in run_parallel(jobs, args.n_jobs, args.episodes):
+            rows.add(
+                {"task": name, "variant": variant, "n_timesteps": task.n_timesteps, "seed": seed,
+                 "reevaluated_return": mean, "success_rate": success, "train_seconds": seconds, "commit": commit}
+            )  # fmt: skip
+            print(f"{name} {variant} seed {seed}: {mean:.1f}", flush=True)
+    compare_rows = args.output / "tuner.csv"
+    reference = Rows(compare_rows, COMPARE_COLUMNS, append=True).rows if compare_rows.exists() else []
+    table = ablation_table(rows.rows, reference)
+    print(table)
+    (args.output / "tuner_ablation.md").write_text(table + "\n")
+
+
+def ablation_table(rows: list[dict[str, str]], reference: list[dict[str, str]]) -> str:
+    """Each variant's mean over seeds beside the compare's two found configurations on the same seeds."""
+    lines = [
+        "| task | variant | re-evaluated (mean) | minus sb3-trust's found config, 95% interval | "
+        "minus RL Zoo's found config, 95% interval | seeds |",
+        "| --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for name in dict.fromkeys(row["task"] for row in rows):
+        found = {
+            tuner: [float(row["reevaluated_return"]) for row in reference
+                    if row["kind"] == "reevaluation" and row["task"] == name and row["tuner"] == tuner]
+            for tuner in TUNERS
+        }  # fmt: skip
+        if found["sb3-trust"]:
+            lines.append(f"| {name} | sb3-trust's found config | {np.mean(found['sb3-trust']):.1f} | | | "
+                         f"{len(found['sb3-trust'])} |")  # fmt: skip
+        for variant in dict.fromkeys(row["variant"] for row in rows if row["task"] == name):
+            values = [
+                float(row["reevaluated_return"]) for row in rows if row["task"] == name and row["variant"] == variant
+            ]
+            cells = []
+            for tuner in TUNERS:
+                if len(values) > 1 and len(found[tuner]) > 1:
+                    low, high = bootstrap_difference(values, found[tuner])
+                    cells.append(f"{np.mean(values) - np.mean(found[tuner]):+.1f} [{low:+.1f}, {high:+.1f}]")
+                else:
+                    cells.append("-")
+            lines.append(f"| {name} | {variant} | {np.mean(values):.1f} | {cells[0]} | {cells[1]} | {len(values)} |")
     return "\n".join(lines)
 
 
@@ -516,9 +651,20 @@ def search_table(rows: list[dict[str, str]]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument(
-        "mode", nargs="?", default="compare", choices=["compare", "search", "table"], help="table: print from the CSVs"
+        "mode",
+        nargs="?",
+        default="compare",
+        choices=["compare", "search", "ablate", "table"],
+        help="table: print from the CSVs",
     )
-    parser.add_argument("--tasks", nargs="+", metavar="ALGO:ENV", help="compare only these tasks")
+    parser.add_argument("--tasks", nargs="+", metavar="ALGO:ENV", help="compare (or ablate) only these tasks")
+    parser.add_argument(
+        "--variants",
+        nargs="+",
+        metavar="VARIANT",
+        help="ablate: 'entry' (the shipped entry), 'rl-zoo' (RL Zoo's found config, trained by sb3-trust) or "
+        "KEY=VALUE[,KEY=VALUE...] changes of sb3-trust's found config",
+    )
     parser.add_argument(
         "--tiny", action="store_true", help="compare: 2 trials of 2048 steps, 2 seeds (of --tasks, or of 2 tasks)"
     )
@@ -554,6 +700,8 @@ def main() -> None:
         tables(args)
     elif args.mode == "compare":
         compare(args)
+    elif args.mode == "ablate":
+        ablate(args)
     else:
         search(args)
 

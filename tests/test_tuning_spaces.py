@@ -232,6 +232,31 @@ def test_a_shipped_config_is_trial_0_exactly_even_where_the_space_cannot_hold_it
     assert space.dimension("ent_coef").from_parameter(1e-6) == 0.0
 
 
+def test_a_config_without_a_preset_is_the_base_train_trains_and_a_named_preset_goes_under_it():
+    # zoo_configs/trpo.yml's Pendulum-v1 entry sets neither learning_rate, batch_size nor ent_coef. `sb3-trust train
+    # --config` trains it on TRPO's defaults (1e-3, 128, 0.0); the `default` preset maps to 3e-4, 64, 0.01 for TRPO.
+    # Without --preset the tuner's base (trial 0) must be what train trains; with --preset default, the preset's.
+    from sb3_trust.tuning.tuner import TuneSettings, _plan
+
+    settings = TuneSettings(
+        algo="trpo", env_ids=("Pendulum-v1",), n_trials=1, n_timesteps=1024, config_path="zoo_configs/trpo.yml"
+    )
+    trained = resolve_run_config(algo="trpo", env_id="Pendulum-v1", config_path="zoo_configs/trpo.yml")
+    plan = _plan(settings)
+    base = plan.base_runs[0].hyperparameters
+    assert base == {**trained.hyperparameters}
+    assert (base["learning_rate"], base["batch_size"], base["ent_coef"]) == (1e-3, 128, 0.0)
+    assert (base["n_steps"], base["gamma"], base["use_sde"]) == (1024, 0.9, True)  # the entry's own
+    assert plan.study_name == "trpo-Pendulum-v1-config-task"
+    under = _plan(replace(settings, preset="default"))
+    preset = under.base_runs[0].hyperparameters
+    assert (preset["learning_rate"], preset["batch_size"], preset["ent_coef"]) == (3e-4, 64, 0.01)
+    assert (preset["n_steps"], preset["gamma"]) == (1024, 0.9)  # the entry still on top
+    assert under.study_name == "trpo-Pendulum-v1-default-task"
+    # no config: the default preset, as before
+    assert _plan(replace(settings, config_path=None)).study_name == "trpo-Pendulum-v1-default-task"
+
+
 # a probe of the tuning tests' kind: 2 trials of 128 steps (2 rollouts of 64) on CartPole
 TINY = [
     "--algo", "ppo", "--env", "CartPole-v1", "--n-timesteps", "128", "--n-evaluations", "2", "--n-eval-episodes",

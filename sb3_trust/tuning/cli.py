@@ -59,7 +59,12 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ENV_ID",
         help="gymnasium environment id; several: each trial trains on all and scores the mean normalized return",
     )
-    parser.add_argument("--preset", default="default", choices=list(PRESETS), help="the preset the search starts from")
+    parser.add_argument(
+        "--preset",
+        choices=list(PRESETS),
+        help="the preset the search starts from (default: 'default' without --config; with --config none, so that "
+        "trial 0 is the config entry as 'sb3-trust train --config' trains it)",
+    )
     parser.add_argument("--n-trials", required=True, type=positive_int, metavar="N", help="trials this command runs")
     parser.add_argument(
         "--n-timesteps", required=True, type=positive_int, metavar="N", help="training steps per seed of a trial"
@@ -80,7 +85,10 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         "with batch_size, the searched rollouts are multiples of it; learning_rate keeps its schedule too",
     )
     parser.add_argument(
-        "--config", type=non_empty, metavar="FILE", help="RL Zoo-format YAML on top of the preset (fixed values)"
+        "--config",
+        type=non_empty,
+        metavar="FILE",
+        help="RL Zoo-format YAML (on top of --preset, if given): its entry is the base (fixed values)",
     )
     add_overrides_argument(
         parser,
@@ -93,7 +101,9 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="URL",
         help=f"Optuna RDB URL (postgresql://...) or journal file path (default: DIR/{JOURNAL_FILE})",
     )
-    parser.add_argument("--study-name", type=non_empty, metavar="NAME", help="default: <algo>-<env>-<preset>-<search>")
+    parser.add_argument(
+        "--study-name", type=non_empty, metavar="NAME", help="default: <algo>-<env>-<preset or 'config'>-<search>"
+    )
     parser.add_argument(
         "--output", type=non_empty, metavar="DIR", help="output folder (default: runs/tune_<study name>)"
     )
@@ -214,7 +224,8 @@ def settings_from_args(args: argparse.Namespace, *, command: str = "") -> TuneSe
 
 def canonical_command(args: argparse.Namespace) -> str:
     """The command line that reproduces ``args``, every option spelled out (recorded in the study)."""
-    words = ["sb3-trust", "tune", "--algo", args.algo, "--env", *args.env, "--preset", args.preset]
+    words = ["sb3-trust", "tune", "--algo", args.algo, "--env", *args.env]
+    words += ["--preset", args.preset] if args.preset else []
     words += ["--n-trials", str(args.n_trials), "--n-timesteps", str(args.n_timesteps), "--search", args.search]
     optional = {
         "--config": args.config,

@@ -63,8 +63,11 @@ class TuneSettings:
     :param n_timesteps: environment steps of training per seed (and env) of a trial
     :param preset: the preset the search starts from (``default``, ``manipulation``, ``locomotion``,
         ``stochastic``): with ``config_path`` and ``overrides`` on top, the *base*, which is trial 0 of a new study
-        (trained exactly as given, never pruned) and the centre of a ``narrow`` search
-    :param config_path: an RL-Zoo-format YAML file on top of the preset (its entry for the env, or ``default``)
+        (trained exactly as given, never pruned) and the centre of a ``narrow`` search. ``None`` (the default):
+        the ``default`` preset without ``config_path``; with it, no preset, so that the base is the config entry on
+        the algorithm's defaults, exactly what ``sb3-trust train --config`` trains
+    :param config_path: an RL-Zoo-format YAML file on top of the preset, if any (its entry for the env, or
+        ``default``)
     :param overrides: ``KEY=VALUE`` items on top of preset and config (fixed values, or the base value of a searched
         hyperparameter), as ``sb3-trust tune -p``
     :param n_envs: environments stepped together in every trial (default: the config's, else 1)
@@ -73,7 +76,8 @@ class TuneSettings:
     :param fixed: dimensions of the search not to search (the base's value is kept)
     :param storage: an Optuna RDB URL (``postgresql://...``, ``sqlite:///...``) or a journal file path; default:
         ``study.journal`` in the output folder
-    :param study_name: default ``<algo>-<env ids>-<preset>-<search>``, so that the same call resumes the same study
+    :param study_name: default ``<algo>-<env ids>-<preset, or "config">-<search>``, so that the same call resumes
+        the same study
     :param output: the output folder; default ``runs/tune_<study name>``
     :param n_jobs: worker processes on this machine (processes, not threads: training holds the GIL)
     :param n_seeds: seeds each trial trains; the objective averages over them
@@ -103,7 +107,7 @@ class TuneSettings:
     env_ids: tuple[str, ...]
     n_trials: int
     n_timesteps: int
-    preset: str = "default"
+    preset: str | None = None
     config_path: str | None = None
     overrides: tuple[str, ...] = ()
     n_envs: int | None = None
@@ -230,7 +234,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
             user_attrs={
                 **objective_attrs,
                 "command": settings.command,
-                "preset": settings.preset,
+                "preset": base_preset(settings),
                 "search": settings.search,
                 "search_space": plan.space.describe(),
                 "base": {run.env_id: to_zoo_entry(run) for run in plan.base_runs},
@@ -249,7 +253,10 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
     if created:
         base_values = plan.space.base_values()
-        source = f"config {settings.config_path}" if settings.config_path else f"preset {settings.preset}"
+        source = " on ".join(
+            [f"config {settings.config_path}"] * bool(settings.config_path)
+            + [f"preset {base_preset(settings)}"] * bool(base_preset(settings))
+        )
         study.enqueue_trial(plan.space.parameters(base_values), user_attrs={"source": source, BASE_KEY: True})
         for changes in plan.enqueued:
             study.enqueue_trial(plan.space.parameters({**base_values, **changes}), user_attrs={"source": "--enqueue"})
@@ -324,8 +331,16 @@ def _progress(console: Console, settings: TuneSettings) -> Iterator[Progress]:
 # --- checking the settings --------------------------------------------------------------------------------
 
 
+def base_preset(settings: TuneSettings) -> str | None:
+    """The preset under the base: the one named; without one, ``default`` unless a config file is given (then
+    none: the base is the config entry on the algorithm's defaults, as ``sb3-trust train --config`` trains it)."""
+    if settings.preset is not None:
+        return settings.preset
+    return None if settings.config_path else "default"
+
+
 def _plan(settings: TuneSettings) -> _Plan:
-    if settings.preset not in PRESETS:
+    if settings.preset is not None and settings.preset not in PRESETS:
         raise BadInput(f"unknown preset {settings.preset!r}: choose one of {', '.join(PRESETS)}")
     if settings.search not in SEARCH_MODES:
         raise BadInput(f"unknown search mode {settings.search!r}: choose one of {', '.join(SEARCH_MODES)}")
@@ -351,7 +366,7 @@ def _plan(settings: TuneSettings) -> _Plan:
         resolve_run_config(
             algo=settings.algo,
             env_id=env_id,
-            preset=settings.preset,
+            preset=base_preset(settings),
             config_path=settings.config_path,
             overrides=settings.overrides,
             n_timesteps=settings.n_timesteps,
@@ -380,7 +395,7 @@ def _plan(settings: TuneSettings) -> _Plan:
         _reference_returns(settings)  # checked now, used when the study is opened
 
     study_name = settings.study_name or "-".join(
-        [settings.algo, "+".join(settings.env_ids), settings.preset, settings.search]
+        [settings.algo, "+".join(settings.env_ids), base_preset(settings) or "config", settings.search]
     )
     if not study_name.strip():
         raise BadInput("--study-name must not be empty")
