@@ -58,6 +58,7 @@ exclude_docs: |
 
 not_in_nav: |
   /tuner/tuner_search.md
+  /tuner/ablation/tuner_ablation.md
 
 validation:
   omitted_files: warn
