@@ -462,28 +462,20 @@ ABLATION_COLUMNS = [
 ]  # fmt: skip
 
 
-def python_call(value: Any) -> str:
-    """``policy_kwargs`` as RL Zoo's YAML writes it: ``{"net_arch": [64], "activation_fn": "nn.ReLU"}`` ->
-    ``dict(net_arch=[64], activation_fn=nn.ReLU)``."""
-    if isinstance(value, dict):
-        return "dict(" + ", ".join(f"{key}={python_call(item)}" for key, item in value.items()) + ")"
-    if isinstance(value, list):
-        return "[" + ", ".join(python_call(item) for item in value) + "]"
-    return str(value)
-
-
 def ablation_config(task: Task, found: str, variant: str, folder: Path) -> str:
     """The config text a variant trains: ``entry`` is sb3-trust's shipped entry for the env (its trial 0),
     ``rl-zoo`` RL Zoo's found configuration trained by sb3-trust's algorithm; otherwise
     ``KEY=VALUE[,KEY=VALUE...]`` (YAML values) changes sb3-trust's found configuration."""
+    from sb3_trust.config import format_python_literal, parse_policy_kwargs
+
     if variant == "rl-zoo":  # RL Zoo's found configuration, on top of its entry, trained by sb3-trust
         found_file = Path(folder) / f"{task.algo}_{task.env_id}_rl-zoo.txt"
         if not found_file.exists():
             sys.exit(f"ablate: no {found_file}: run compare for {task.name} first")
         data = json.loads(found_file.read_text())
         entry = {**data["entry"], **data["found"]}
-        if isinstance(entry.get("policy_kwargs"), dict):
-            entry["policy_kwargs"] = python_call(entry["policy_kwargs"])
+        if "policy_kwargs" in entry:  # RL Zoo's mapping as the zoo's "dict(...)" string sb3-trust's configs hold
+            entry["policy_kwargs"] = format_python_literal(parse_policy_kwargs(entry["policy_kwargs"]))
         return yaml.safe_dump({task.env_id: entry}, sort_keys=False)
     if variant == "entry":
         path = ROOT / "zoo_configs" / f"{task.algo}.yml"
@@ -518,14 +510,11 @@ def ablate(args: argparse.Namespace) -> None:
         found_file = args.output / "tuner_configs" / f"{task.algo}_{task.env_id}_sb3-trust.txt"
         if not found_file.exists():
             sys.exit(f"ablate: no {found_file}: run compare for {name} first")
+        configs = {variant: ablation_config(task, found_file.read_text(), variant, found_file.parent)
+                   for variant in args.variants}  # fmt: skip
         jobs = {
-            (variant, seed): (
-                reevaluate_sb3_trust,
-                task,
-                ablation_config(task, found_file.read_text(), variant, found_file.parent),
-                seed,
-            )
-            for variant in args.variants
+            (variant, seed): (reevaluate_sb3_trust, task, config, seed)
+            for variant, config in configs.items()
             for seed in seeds
             if not rows.find(task=name, variant=variant, n_timesteps=task.n_timesteps, seed=seed)
         }

@@ -253,10 +253,9 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
     if created:
         base_values = plan.space.base_values()
-        source = " on ".join(
-            [f"config {settings.config_path}"] * bool(settings.config_path)
-            + [f"preset {base_preset(settings)}"] * bool(base_preset(settings))
-        )
+        preset = base_preset(settings)
+        sources = [f"config {settings.config_path}"] if settings.config_path else []
+        source = " on ".join(sources + ([f"preset {preset}"] if preset else []))
         study.enqueue_trial(plan.space.parameters(base_values), user_attrs={"source": source, BASE_KEY: True})
         for changes in plan.enqueued:
             study.enqueue_trial(plan.space.parameters({**base_values, **changes}), user_attrs={"source": "--enqueue"})
