@@ -108,7 +108,14 @@ CSV_FIELDS = [
     "load1",  # the machine's 1-minute load average at this evaluation
     "commit",
     "config",  # hash of the resolved configuration (its text: <csv stem>_configs.yml)
+    "machine_steps_per_s",  # the machine's speed when the run started (machine_speed); empty in rows before it
 ]
+# the columns before machine_steps_per_s: such a CSV is upgraded in place (the new column empty)
+LEGACY_CSV_FIELDS = CSV_FIELDS[:-1]
+# The machines differ: the same MuJoCo env has stepped 2.4x slower in one session than in another. Each run
+# measures this fixed workload in its own process first, so that its clocks can be read against its machine.
+SPEED_ENV = "HalfCheetah-v5"
+SPEED_STEPS = 4000
 
 # exit codes of a run's process besides 0 and 1
 EXIT_BAD_INPUT = 2
@@ -303,11 +310,51 @@ def read_header(csv_path: Path) -> list[str] | None:
 
 
 def check_header(csv_path: Path) -> None:
+    """Refuse a CSV of other columns; upgrade one of :data:`LEGACY_CSV_FIELDS` (its rows: no machine speed)."""
     header = read_header(csv_path)
-    if header is not None and header != CSV_FIELDS:
+    if header == LEGACY_CSV_FIELDS:
+        upgrade_csv(csv_path)
+    elif header is not None and header != CSV_FIELDS:
         raise BenchmarkError(
             f"{csv_path} has other columns than this benchmark's ({', '.join(CSV_FIELDS)}): use another --csv"
         )
+
+
+def upgrade_csv(csv_path: Path) -> None:
+    """Rewrite a CSV of :data:`LEGACY_CSV_FIELDS` with every column, the new ones empty (atomically: a crash
+    leaves the old file)."""
+    with csv_lock(csv_path):
+        if read_header(csv_path) != LEGACY_CSV_FIELDS:
+            return  # upgraded by another process meanwhile
+        with csv_path.open(newline="") as file:
+            rows = list(csv.DictReader(file))
+        upgraded = csv_path.with_name(csv_path.name + ".upgrade")
+        with upgraded.open("w", newline="") as file:
+            writer = csv.DictWriter(file, fieldnames=CSV_FIELDS, restval="")
+            writer.writeheader()
+            writer.writerows(rows)
+            file.flush()
+            os.fsync(file.fileno())
+        upgraded.replace(csv_path)
+
+
+def machine_speed(steps: int = SPEED_STEPS) -> float:
+    """Steps per second of raw :data:`SPEED_ENV`, random actions drawn beforehand (seeded), in this process:
+    the speed of the machine as this run finds it (another run on the other core included)."""
+    import gymnasium as gym
+
+    env = gym.make(SPEED_ENV)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    elapsed = time.perf_counter() - start
+    env.close()
+    return steps / elapsed
 
 
 def _parse_row(row: dict[str, str]) -> dict[str, Any] | None:
@@ -318,7 +365,8 @@ def _parse_row(row: dict[str, str]) -> dict[str, Any] | None:
             parsed[key] = int(row[key])
         for key in ("mean_return", "std_return", "train_wall_s", "train_cpu_s", "load1"):
             parsed[key] = float(row[key])
-        parsed["success_rate"] = float(row["success_rate"]) if row["success_rate"] not in ("", "nan") else None
+        for key in ("success_rate", "machine_steps_per_s"):  # empty: none reported, or a row from before
+            parsed[key] = float(row[key]) if row[key] not in ("", "nan") else None
         return parsed
     except (KeyError, TypeError, ValueError):
         return None
@@ -537,6 +585,7 @@ def run_one(spec: RunSpec) -> int:
         },
     )
     commit = git_commit()
+    speed = machine_speed()
     model = build_model(run, device="cpu")
     eval_env = make_env(run.env_id, seed=spec.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
     clock = TrainingClock()
@@ -562,6 +611,7 @@ def run_one(spec: RunSpec) -> int:
             "load1": os.getloadavg()[0],
             "commit": commit,
             "config": digest,
+            "machine_steps_per_s": speed,
         }
         append_row(spec.csv_path, row)
         success = "" if result.success_rate is None else f", success {result.success_rate:.0%}"
@@ -1009,8 +1059,10 @@ def run_table(
     env_id: str, summaries: dict[tuple[str, str, str], EntrySummary], *, threshold: float | None, success: bool
 ) -> list[str]:
     """Every run of the env: its final evaluation, clocks, load and commit, or how far it got."""
-    header = "| algo | entry | seed | final return | steps | wall s | CPU s | mean load"
-    align = "|---|---|---:|---:|---:|---:|---:|---:"
+    header = (
+        f"| algo | entry | seed | final return | steps | wall s | CPU s | mean load | machine ({SPEED_ENV} steps/s)"
+    )
+    align = "|---|---|---:|---:|---:|---:|---:|---:|---:"
     if success:
         header += " | success"
         align += "|---:"
@@ -1029,7 +1081,7 @@ def run_table(
                     last = run.rows[-1]
                     state = "running" if run.running else "interrupted (restarts with --append)"
                     state += f", at step {last['step']:,}"
-                cells += [state, *([""] * (4 + int(success) + int(threshold is not None))), ""]
+                cells += [state, *([""] * (5 + int(success) + int(threshold is not None))), ""]
                 lines.append("| " + " | ".join(cells) + " |")
                 continue
             final = run.final
@@ -1040,6 +1092,7 @@ def run_table(
                 fmt(final["train_wall_s"], 0),
                 fmt(final["train_cpu_s"], 0),
                 f"{load:.2f}",
+                "not measured" if final["machine_steps_per_s"] is None else fmt(final["machine_steps_per_s"], 0),
             ]
             if success:
                 cells.append("-" if final["success_rate"] is None else f"{100 * final['success_rate']:.0f}%")
@@ -1139,7 +1192,11 @@ def method_lines(args: argparse.Namespace) -> list[str]:
         "- **Clocks**: wall seconds inside `learn()` without the evaluations, and the run process's CPU seconds "
         "(`time.process_time`) over the same spans. The machine is shared: when it is busy the wall clock "
         "overstates the time a run needs on a quiet core, and CPU seconds are close to it. The load average at each "
-        "evaluation is in the CSV (mean per run in the tables).",
+        "evaluation is in the CSV (mean per run in the tables). The machines differ too (one session's stepped "
+        f"MuJoCo 2.4x slower than another's), so each run first measures raw {SPEED_ENV} with random actions drawn "
+        f"beforehand ({SPEED_STEPS:,} steps, in its own process, beside whatever runs on the other core): "
+        "*machine* in the tables. Compare clocks of runs only where it agrees; runs from before the column have "
+        "none (*not measured*).",
         "- **Time to a return**: the first evaluation whose mean return reaches the threshold (3,000 on all four "
         "MuJoCo envs), with its training clocks; resolved to the evaluation interval. The summary gives how many "
         "runs reached it and the median over those runs.",
@@ -1170,6 +1227,12 @@ def runs_lines(args: argparse.Namespace, rows: list[dict[str, Any]]) -> list[str
             + f". Load average at the evaluations: {min(loads):.2f} to {max(loads):.2f} (median "
             f"{float(np.median(loads)):.2f}); CPU: {cpu_model()} ({os.cpu_count()} logical cores)."
         )
+        speeds = sorted({row["machine_steps_per_s"] for row in rows if row["machine_steps_per_s"] is not None})
+        if speeds:
+            lines[-1] += (
+                f" Machine speed at the runs' starts ({SPEED_ENV} raw steps/s): {fmt(speeds[0], 0)} to "
+                f"{fmt(speeds[-1], 0)} ({len(speeds)} runs measured)."
+            )
         lines.append("")
     csv_name = _relative(args.csv)
     lines += [
