@@ -47,7 +47,7 @@ import sb3_trust
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 DEFAULT_ENVS = ["HalfCheetah-v5", "Pendulum-v1"]
-CASES = ["ppo-spec", "trpo-default", "trpo-zoo", "a2c-spec", "rollout", "fvp"]
+CASES = ["ppo-spec", "trpo-default", "trpo-zoo", "trpo-gsde", "a2c-spec", "rollout", "fvp"]
 
 # Networks passed explicitly so that both sides build the same one
 NET_64 = dict(pi=[64, 64], vf=[64, 64])
@@ -93,6 +93,9 @@ TRPO_ZOO: dict[str, Any] = dict(
     gamma=0.99,
 )
 TRPO_ZOO_N_ENVS = 2
+# gSDE (RL Zoo's choice for several continuous-control entries, and a dimension of the tuner's task search): the
+# exploration matrix redrawn every 4 steps, sb3-contrib's defaults otherwise
+GSDE: dict[str, Any] = dict(use_sde=True, sde_sample_freq=4)
 
 # A2C: identical hyperparameters on both (sb3-trust's learning rate and n_steps; SB3's gradient clipping)
 A2C_COMMON: dict[str, Any] = dict(
@@ -236,17 +239,29 @@ def our_ppo(env_id: str, seed: int, n_envs: int = 1, subprocesses: bool = False)
     return sb3_trust.PPO("MlpPolicy", vec_env(env_id, n_envs, seed, subprocesses), seed=seed, device="cpu")
 
 
-def contrib_trpo(env_id: str, seed: int) -> BaseAlgorithm:
+def contrib_trpo(env_id: str, seed: int, sde: bool = False) -> BaseAlgorithm:
     env = vec_env(env_id, 1, seed)
     return sb3_contrib.TRPO(
-        "MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=dict(net_arch=NET_64), **TRPO_DEFAULTS
+        "MlpPolicy",
+        env,
+        seed=seed,
+        device="cpu",
+        policy_kwargs=dict(net_arch=NET_64),
+        **TRPO_DEFAULTS,
+        **(GSDE if sde else {}),
     )
 
 
-def our_trpo(env_id: str, seed: int) -> BaseAlgorithm:
+def our_trpo(env_id: str, seed: int, sde: bool = False) -> BaseAlgorithm:
     env = vec_env(env_id, 1, seed)
     return sb3_trust.TRPO(
-        "MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=dict(net_arch=NET_64), **TRPO_DEFAULTS
+        "MlpPolicy",
+        env,
+        seed=seed,
+        device="cpu",
+        policy_kwargs=dict(net_arch=NET_64),
+        **TRPO_DEFAULTS,
+        **(GSDE if sde else {}),
     )
 
 
@@ -317,6 +332,13 @@ def build_group(case: str, env_id: str, args: argparse.Namespace) -> Group:
                     "contrib",
                 )
             ],
+        )
+    if case == "trpo-gsde":
+        return Group(
+            case,
+            env_id,
+            {"contrib": learn(contrib_trpo, sde=True), "ours": learn(our_trpo, sde=True)},
+            [Row("TRPO, contrib defaults, 64x64, gSDE every 4 steps", "ours", "sb3-contrib TRPO, the same", "contrib")],
         )
     if case == "a2c-spec":
         sb3_label = "SB3 A2C (Adam), same hparams, separate 256x256 ReLU"

@@ -67,6 +67,35 @@ def test_categorical_rollout_draws_are_sb3s_draws(n_actions: int, rows: int):
     assert th.equal(next_draw, reference_next)  # the generator is left where SB3 leaves it
 
 
+@pytest.mark.parametrize("squash_output", [False, True])
+@pytest.mark.parametrize("n_envs", [1, 4])
+def test_gsde_rollout_actions_are_sb3s_sample(squash_output: bool, n_envs: int):
+    """For gSDE the rollout's sampler skips the variance and torch Normal: its actions must be SB3's
+    ``get_distribution(obs).get_actions()``, bit for bit, with one exploration matrix (resampled: n_envs 1) and
+    with one per environment (SB3's reset_noise(n_envs) then multiplies each row by its own), with and without
+    the tanh squashing; and neither draws a random number (the generator stays where SB3 leaves it)."""
+    box_actions = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    ours = TrustActorCriticPolicy(
+        BOX, box_actions, lambda _: 1e-3, use_sde=True, squash_output=squash_output, net_arch=[16, 16]
+    )
+    obs = th.as_tensor(np.stack([BOX.sample() for _ in range(n_envs)]))
+    with th.no_grad():
+        for noise_batch in (1, n_envs):
+            th.manual_seed(noise_batch)
+            ours.reset_noise(noise_batch)
+            reference = ours.get_distribution(obs).get_actions(deterministic=False)
+            reference_next = th.rand(1)
+            th.manual_seed(noise_batch)
+            ours.reset_noise(noise_batch)  # the same matrices again
+            actions = ours.sample_actions(obs)
+            next_draw = th.rand(1)
+            assert th.equal(actions, reference)
+            assert actions.shape == (n_envs, 3)
+            assert th.equal(next_draw, reference_next)
+            if squash_output:
+                assert float(actions.abs().max()) < 1.0
+
+
 def test_running_mean_std_merges_batches_exactly():
     data = np.random.default_rng(0).normal(3.0, 2.0, size=(1000, 2))
     rms = RunningMeanStd((2,))

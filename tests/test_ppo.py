@@ -324,6 +324,46 @@ def test_training_equals_sb3_ppo_given_the_same_noise_and_minibatches(
         th.testing.assert_close(param, reference[name], rtol=1e-5, atol=5e-7, msg=name)  # here: within 1e-7
 
 
+@pytest.mark.parametrize("n_envs", [1, 2])
+def test_gsde_training_equals_sb3_ppo_given_the_same_minibatches(replayed_randomness, n_envs):
+    # gSDE end to end: rollout actions from sb3-trust's sampler (mean plus latent times exploration matrix,
+    # without building the distribution), the exploration matrices redrawn every 4 steps from the same torch
+    # generator as SB3 redraws them, the batched log-probabilities and values, the updates (gSDE's
+    # state-dependent entropy through SB3's evaluate_actions): SB3's PPO's parameters, from the same weights and
+    # minibatch orders, with one environment or two. Two rollouts of 256 steps and two updates (8 Adam steps).
+    from stable_baselines3 import PPO as SB3PPO
+
+    net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
+    args = dict(
+        n_steps=256 // n_envs,
+        batch_size=128,
+        n_epochs=2,
+        ent_coef=0.01,
+        use_sde=True,
+        sde_sample_freq=4,
+        seed=0,
+        policy_kwargs=net,
+    )
+    rng = np.random.default_rng(0)
+    orders = [rng.permutation(256) for _ in range(4)]  # every epoch's minibatch order
+    initial = SB3PPO("MlpPolicy", "Pendulum-v1", **args).policy.state_dict()
+
+    def trained(algo: type, normalize_advantage: bool | str) -> dict[str, th.Tensor]:
+        with replayed_randomness(np.zeros((0, n_envs, 1)), orders, n_envs):
+            model = algo(
+                "MlpPolicy", make_vec_env("Pendulum-v1", n_envs=n_envs), normalize_advantage=normalize_advantage, **args
+            )
+            model.policy.load_state_dict(initial)
+            th.manual_seed(1)  # the exploration matrices' generator, wherever building the policies left it
+            model.learn(512)
+        return {name: p.detach().clone() for name, p in model.policy.named_parameters()}
+
+    reference, ours = trained(SB3PPO, True), trained(PPO, "minibatch")
+    for name, param in ours.items():
+        assert not th.equal(param, initial[name]), name  # trained
+        th.testing.assert_close(param, reference[name], rtol=1e-5, atol=5e-7, msg=name)
+
+
 def test_an_sb3_zip_keeps_sb3s_per_minibatch_normalization(tmp_path):
     # SB3's normalize_advantage=True normalizes each minibatch; sb3-trust's True the whole rollout. A zip saved
     # by SB3's PPO is loaded with SB3's meaning, unless the caller says otherwise; sb3-trust's own zips keep theirs.

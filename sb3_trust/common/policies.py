@@ -22,7 +22,11 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.distributions import CategoricalDistribution, DiagGaussianDistribution
+from stable_baselines3.common.distributions import (
+    CategoricalDistribution,
+    DiagGaussianDistribution,
+    StateDependentNoiseDistribution,
+)
 from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.torch_layers import (
@@ -602,12 +606,23 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
     def sample_actions(self, obs: PyTorchObs) -> th.Tensor:
         """Stochastic actions from the actor alone (no critic pass), as used during rollout collection (for the
         distributions other than the state-independent Gaussian, whose noise :class:`GaussianRolloutNoise`
-        draws)."""
+        draws): SB3's ``get_distribution(obs).get_actions()``, without building the distribution where only its
+        sample is needed (categorical, gSDE). Called for a policy whose ``_get_action_dist_from_latent`` is the
+        library's (``own_behaviour``)."""
         latent_pi = self._latent_pi(obs)
         # SB3's draw without building the distribution (categorical_sample); checked here, not at construction,
         # so a distribution object replaced since is the one that samples
         if type(self.action_dist) is CategoricalDistribution:
             return categorical_sample(self.action_net(latent_pi)).reshape((-1, *self.action_space.shape))  # type: ignore[misc]
+        distribution = self.action_dist
+        if type(distribution) is StateDependentNoiseDistribution:
+            # gSDE: SB3's sample() is the mean plus the latent times the exploration matrix (then its squashing
+            # bijector); the variance and torch Normal that proba_distribution also builds serve only
+            # log-probabilities, which the rollout's end computes in a batched pass. No random draw either way.
+            actions = self.action_net(latent_pi) + distribution.get_noise(latent_pi)
+            if distribution.bijector is not None:
+                actions = distribution.bijector.forward(actions)
+            return actions.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
         actions = self._get_action_dist_from_latent(latent_pi).get_actions(deterministic=False)
         return actions.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
 
