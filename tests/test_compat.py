@@ -24,7 +24,7 @@ from torch import nn
 
 from sb3_trust import A2C, PPO, TRPO
 from sb3_trust.common.on_policy import _action_sampler, _chunk_rows, _PolicyEachStep, _TorchGaussianSampler
-from sb3_trust.common.policies import RolloutSampler, TrustActorCriticPolicy, own_behaviour
+from sb3_trust.common.policies import RolloutSampler, SdeRolloutSampler, TrustActorCriticPolicy, own_behaviour
 from sb3_trust.common.validation import ArgumentError
 
 NET = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
@@ -407,10 +407,12 @@ def _class_method(model: Any) -> Callable[[], None]:
     [_register_hook, _global_hook, _gradient_hook, _linear_subclass, _instance_method, _class_method],
     ids=lambda f: f.__name__.strip("_"),
 )
-def test_each_change_after_construction_takes_the_policy_off_the_fast_paths_and_back(change):
-    model = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32, seed=0)
-    assert type(_action_sampler(model.policy, model.device, 64, 1)) is RolloutSampler
-    assert model.plain_actor_critic() is not None
+@pytest.mark.parametrize("use_sde", [False, True], ids=["gaussian", "gsde"])
+def test_each_change_after_construction_takes_the_policy_off_the_fast_paths_and_back(change, use_sde):
+    model = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32, seed=0, use_sde=use_sde)
+    sampler = SdeRolloutSampler if use_sde else RolloutSampler
+    assert type(_action_sampler(model.policy, model.device, 64, 1)) is sampler
+    assert (model.plain_actor_critic() is not None) is not use_sde  # no closed-form training for gSDE
     restore = change(model)
     try:
         assert not own_behaviour(model.policy)
@@ -421,8 +423,8 @@ def test_each_change_after_construction_takes_the_policy_off_the_fast_paths_and_
     finally:
         restore()
     assert own_behaviour(model.policy)
-    assert type(_action_sampler(model.policy, model.device, 64, 1)) is RolloutSampler
-    assert model.plain_actor_critic() is not None
+    assert type(_action_sampler(model.policy, model.device, 64, 1)) is sampler
+    assert (model.plain_actor_critic() is not None) is not use_sde
 
 
 def test_a_module_with_its_own_train_is_switched_through_it():

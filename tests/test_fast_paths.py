@@ -296,6 +296,67 @@ def test_rollout_sampler_log_probs_are_those_of_its_actions(n_steps: int, n_envs
     np.testing.assert_array_equal(actor.rollout_sampler(2, n_envs)(obs), first)
 
 
+@pytest.mark.parametrize("squash_output", [False, True])
+@pytest.mark.parametrize("n_envs", [1, 3])
+@pytest.mark.parametrize("per_env_matrices", [False, True])
+def test_sde_rollout_sampler_gives_sb3s_gsde_actions(squash_output: bool, n_envs: int, per_env_matrices: bool):
+    # gSDE on the NumPy actor: each step's actions are what SB3's StateDependentNoiseDistribution samples from
+    # the torch modules' latent with the same exploration matrices (one, or one per env after reset_noise(n_envs)),
+    # to float32 rounding; in-model normalization with statistics away from 0 and 1; matrices redrawn between
+    # steps are the ones the next step uses.
+    from sb3_trust.common.on_policy import _action_sampler
+    from sb3_trust.common.policies import SdeRolloutSampler
+
+    kwargs = dict(normalize_observations=True, squash_output=squash_output)
+    model = PPO("MlpPolicy", "HalfCheetah-v5", use_sde=True, seed=5, policy_kwargs=kwargs)
+    policy = model.policy
+    rng = np.random.default_rng(0)
+    policy.update_normalization(rng.normal(2.0, 3.0, (64, 17)).astype(np.float32))
+    sampler = _action_sampler(policy, model.device, 8, n_envs)
+    assert type(sampler) is SdeRolloutSampler
+    obs = rng.normal(2.0, 3.0, (n_envs, 17)).astype(np.float32)
+    previous = None
+    for _ in range(3):
+        policy.reset_noise(n_envs if per_env_matrices else 1)
+        actions = sampler(obs)
+        with th.no_grad():
+            expected = policy.get_distribution(th.as_tensor(obs)).get_actions(deterministic=False).numpy()
+        assert actions.shape == (n_envs, 6)
+        assert actions.dtype == np.float32
+        np.testing.assert_allclose(actions, expected, rtol=1e-5, atol=1e-5)
+        if squash_output:
+            assert np.abs(actions).max() <= 1.0  # tanh (saturates to 1 in float32, as torch's does)
+        assert previous is None or not np.allclose(actions, previous)  # new matrices, new actions
+        previous = actions
+
+
+def test_gsde_structures_the_numpy_sampler_does_not_cover_sample_through_torch():
+    # a features extractor of its own class (a subclass of flattening: it may compute something else)
+    # and a distribution subclass are not what SdeRolloutSampler computes: the torch sampler draws their actions
+    from stable_baselines3.common.distributions import StateDependentNoiseDistribution
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    from sb3_trust.common.on_policy import _action_sampler
+    from sb3_trust.common.policies import SdeRolloutSampler
+
+    class Extractor(FlattenExtractor):
+        pass
+
+    custom = PPO("MlpPolicy", "Pendulum-v1", use_sde=True, policy_kwargs=dict(features_extractor_class=Extractor))
+    assert custom.policy.numpy_actor() is None
+    sampler = _action_sampler(custom.policy, custom.device, 8, 1)
+    assert type(sampler) is not SdeRolloutSampler
+
+    class Noise(StateDependentNoiseDistribution):
+        pass
+
+    model = PPO("MlpPolicy", "Pendulum-v1", use_sde=True, seed=0)
+    model.policy.action_dist.__class__ = Noise
+    assert model.policy.plain_sde_trunk() is None
+    assert type(_action_sampler(model.policy, model.device, 8, 1)) is not SdeRolloutSampler
+    model.learn(64)
+
+
 @pytest.mark.parametrize("algo", [PPO, A2C, TRPO])
 def test_same_seed_gives_identical_parameters_on_the_fast_path(algo: type):
     def train() -> list[th.Tensor]:

@@ -190,7 +190,11 @@ def test_numpy_actor_computes_the_torch_actor_mean(algo):
 
 def test_numpy_actor_declines_structures_it_does_not_cover():
     assert PPO("MlpPolicy", "CartPole-v1").policy.numpy_actor() is None  # categorical
-    assert PPO("MlpPolicy", "Pendulum-v1", use_sde=True).policy.numpy_actor() is None
+    gsde = PPO("MlpPolicy", "Pendulum-v1", use_sde=True).policy.numpy_actor()
+    assert gsde is not None  # gSDE's plain structure is covered (SdeRolloutSampler)
+    assert gsde.sde is not None
+    gsde_silu = PPO("MlpPolicy", "Pendulum-v1", use_sde=True, policy_kwargs=dict(activation_fn=th.nn.SiLU))
+    assert gsde_silu.policy.numpy_actor() is None
     assert PPO("MultiInputPolicy", "FetchReach-v4").policy.numpy_actor() is not None  # a Dict of flat Box entries
     image = spaces.Dict({"vec": spaces.Box(-1, 1, (3,)), "img": spaces.Box(0, 255, (1, 36, 36), dtype=np.uint8)})
     with_image = MultiInputTrustActorCriticPolicy(image, spaces.Box(-1, 1, (2,)), lambda _: 3e-4)

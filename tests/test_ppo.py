@@ -325,14 +325,21 @@ def test_training_equals_sb3_ppo_given_the_same_noise_and_minibatches(
 
 
 @pytest.mark.parametrize("n_envs", [1, 2])
-def test_gsde_training_equals_sb3_ppo_given_the_same_minibatches(replayed_randomness, n_envs):
-    # gSDE end to end: rollout actions from sb3-trust's sampler (mean plus latent times exploration matrix,
-    # without building the distribution), the exploration matrices redrawn every 4 steps from the same torch
-    # generator as SB3 redraws them, the batched log-probabilities and values, the updates (gSDE's
-    # state-dependent entropy through SB3's evaluate_actions): SB3's PPO's parameters, from the same weights and
-    # minibatch orders, with one environment or two. Two rollouts of 256 steps and two updates (8 Adam steps).
+@pytest.mark.parametrize("sampler", ["numpy", "torch"])
+def test_gsde_training_equals_sb3_ppo_given_the_same_minibatches(replayed_randomness, monkeypatch, n_envs, sampler):
+    # gSDE end to end: rollout actions as SB3's sample() computes them (mean plus latent times exploration
+    # matrix), the exploration matrices redrawn every 4 steps from the same torch generator as SB3 redraws them,
+    # the batched log-probabilities and values, the updates (gSDE's state-dependent entropy through SB3's
+    # evaluate_actions): SB3's PPO's parameters, from the same weights and minibatch orders, with one environment
+    # or two. Two rollouts of 256 steps and two updates (8 Adam steps). The torch sampler (taken where the NumPy
+    # actor does not apply) gives SB3's actions bit for bit; the NumPy actor's equal them to float32 rounding
+    # (test_fast_paths), which Pendulum's dynamics grow along the 512 steps: here within 1e-5 of SB3's weights.
     from stable_baselines3 import PPO as SB3PPO
 
+    from sb3_trust.common.policies import TrustActorCriticPolicy
+
+    if sampler == "torch":
+        monkeypatch.setattr(TrustActorCriticPolicy, "numpy_actor", lambda self: None)
     net = dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)
     args = dict(
         n_steps=256 // n_envs,
@@ -359,9 +366,10 @@ def test_gsde_training_equals_sb3_ppo_given_the_same_minibatches(replayed_random
         return {name: p.detach().clone() for name, p in model.policy.named_parameters()}
 
     reference, ours = trained(SB3PPO, True), trained(PPO, "minibatch")
+    tolerance = dict(rtol=1e-5, atol=5e-7) if sampler == "torch" else dict(rtol=1e-4, atol=3e-5)
     for name, param in ours.items():
         assert not th.equal(param, initial[name]), name  # trained
-        th.testing.assert_close(param, reference[name], rtol=1e-5, atol=5e-7, msg=name)
+        th.testing.assert_close(param, reference[name], msg=name, **tolerance)
 
 
 def test_an_sb3_zip_keeps_sb3s_per_minibatch_normalization(tmp_path):

@@ -267,7 +267,8 @@ class NumpyGaussianActor:
     per-operation dispatch and module calls multiply several times over; NumPy's overhead is far lower. The
     weights are views of the policy's parameters (the optimizer updates them in place), so nothing is copied.
     The mean is the same as PyTorch's to float32 rounding (tested to 1e-5); noise comes from NumPy's global
-    generator, which SB3's ``set_random_seed`` seeds, so seeded runs stay deterministic.
+    generator, which SB3's ``set_random_seed`` seeds, so seeded runs stay deterministic. With gSDE
+    (:attr:`sde`) the same layers give the latent and the mean, and :class:`SdeRolloutSampler` adds the noise.
     """
 
     def __init__(self, policy: TrustActorCriticPolicy, trunk: nn.Sequential) -> None:
@@ -284,6 +285,8 @@ class NumpyGaussianActor:
         assert isinstance(head, nn.Linear)  # checked by build()
         self.layers.append((_view(head.weight).T, _view(head.bias), None))
         self.log_std = _view(policy.log_std)
+        #: gSDE's distribution, whose exploration matrices perturb the actions; None for the diagonal Gaussian
+        self.sde = policy.action_dist if type(policy.action_dist) is StateDependentNoiseDistribution else None
         #: Dict observations: the keys in the order SB3's CombinedExtractor concatenates them; None for a Box
         self.keys = plain_input_keys(policy)
         # in-model normalization: (mean, 1 / std) per normalized key (None for a Box observation)
@@ -308,6 +311,8 @@ class NumpyGaussianActor:
     def build(cls, policy: TrustActorCriticPolicy) -> NumpyGaussianActor | None:
         """The NumPy actor for ``policy``, or None when its structure is not the plain one this covers."""
         trunk = policy.plain_gaussian_trunk()
+        if trunk is None:
+            trunk = policy.plain_sde_trunk()
         if trunk is None or policy.device.type != "cpu":
             return None
         return cls(policy, trunk)
@@ -342,8 +347,11 @@ class NumpyGaussianActor:
         first = next(iter(obs.values())) if isinstance(obs, dict) else obs
         return self.forward(self.inputs(obs, len(first)))
 
-    def rollout_sampler(self, n_steps: int, n_envs: int) -> RolloutSampler:
-        """``sample`` for the ``n_steps`` steps of one rollout, and the log-probabilities of its actions."""
+    def rollout_sampler(self, n_steps: int, n_envs: int) -> RolloutSampler | SdeRolloutSampler:
+        """``sample`` for the ``n_steps`` steps of one rollout (and, for the diagonal Gaussian, the
+        log-probabilities of its actions)."""
+        if self.sde is not None:
+            return SdeRolloutSampler(self, self.sde, n_envs)
         return RolloutSampler(self, n_steps, n_envs)
 
 
@@ -413,6 +421,34 @@ class RolloutSampler:
             return action[None]
         actions = self.actor.forward(x, self._layers)
         actions += next(self._scaled_noise)
+        return actions
+
+
+class SdeRolloutSampler:
+    """gSDE's actions for one rollout's steps with the NumPy actor: SB3's ``sample()``, the mean plus the latent
+    times the exploration matrix (one for all environments, or one each after ``reset_noise(n_envs)``), through
+    tanh where the distribution squashes. No random draw: the matrices are the distribution's, read at every step
+    (the rollout's ``reset_noise`` replaces them every ``sde_sample_freq`` steps). The log-probabilities come
+    from the rollout's batched pass."""
+
+    def __init__(self, actor: NumpyGaussianActor, distribution: StateDependentNoiseDistribution, n_envs: int) -> None:
+        self.actor, self.distribution, self._n_envs = actor, distribution, n_envs
+        self._trunk, self._head = actor.layers[:-1], actor.layers[-1]
+
+    def __call__(self, obs: np.ndarray | dict[str, np.ndarray]) -> np.ndarray:
+        latent = self.actor.forward(self.actor.inputs(obs, self._n_envs), self._trunk)
+        weight_t, bias, _ = self._head
+        actions = latent @ weight_t
+        actions += bias
+        distribution = self.distribution
+        matrices = distribution.exploration_matrices
+        # SB3's get_noise: one matrix for a single row, or when there is not one matrix per row
+        if len(latent) == 1 or len(latent) != len(matrices):
+            actions += latent @ distribution.exploration_mat.detach().numpy()
+        else:
+            actions += np.matmul(latent[:, None, :], matrices.detach().numpy())[:, 0]
+        if distribution.bijector is not None:
+            actions = np.tanh(actions)  # TanhBijector.forward
         return actions
 
 
@@ -560,7 +596,21 @@ class TrustActorCriticPolicy(ActorCriticPolicy):
         Dict of Box entries; no images), a ``Sequential`` of ``Linear`` and Tanh/ReLU layers in SB3's
         ``MlpExtractor`` or :class:`SharedMlpExtractor`, a linear mean head and a state-independent log-std
         (no gSDE). Exact classes, not subclasses: a subclass may compute something else."""
-        if not self._is_gaussian or self.use_sde or type(self.action_net) is not nn.Linear:
+        if not self._is_gaussian or self.use_sde:
+            return None
+        return self._plain_trunk()
+
+    def plain_sde_trunk(self) -> nn.Sequential | None:
+        """The actor's MLP trunk when the actor is the plain structure of :meth:`plain_gaussian_trunk` with
+        gSDE's distribution (SB3's ``StateDependentNoiseDistribution``, exactly) in place of the diagonal
+        Gaussian, else None: what the NumPy gSDE sampler (:class:`SdeRolloutSampler`) covers."""
+        if not (self.use_sde and type(self.action_dist) is StateDependentNoiseDistribution):
+            return None
+        return self._plain_trunk()
+
+    def _plain_trunk(self) -> nn.Sequential | None:
+        """The checks of :meth:`plain_gaussian_trunk` other than the distribution's."""
+        if type(self.action_net) is not nn.Linear:
             return None
         if not flattens_only(self.pi_features_extractor, self.observation_space):
             return None
