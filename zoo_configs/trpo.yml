@@ -69,7 +69,12 @@ HalfCheetah-v5: &locomotion
   gae_lambda: 0.97
   n_critic_updates: 15
 
-# From the locomotion preset.
+# From the locomotion preset; kept by its study (issue 16), docs/studies/trpo-Hopper-v5/: none of 30 trials beat it.
+#   scripts/tune_mujoco.sh trpo:Hopper-v5, i.e. sb3-trust tune --algo trpo --env Hopper-v5 --config
+#   zoo_configs/trpo.yml --n-trials 30 --max-trials 30 --n-timesteps 300000 --n-jobs 2 --output
+#   docs/studies/trpo-Hopper-v5 (task search, TPE, median pruner): 300k steps on one seed per trial (seeds 0-29),
+#   scored by the best of 5 deterministic evaluations of 5 episodes. This entry (trial 0): 3048.7; the next,
+#   trials 9 and 14: 2642.3 and 2446.2. 2026-12-23, commits bf64b3f-e792438.
 # Measured (one seed, short budget; not converged): return 1056.4 +/- 973.4 over 10
 #   deterministic episodes after 100k steps, 58 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
