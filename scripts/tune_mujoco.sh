@@ -24,6 +24,13 @@ for study in "${studies[@]}"; do
     # -49.5 in the first 10k steps, -49.9 from 40k on); a search at this budget may see no signal at all
     Fetch*) budget=(--n-envs 8 --n-trials 20 --max-trials 20 --n-timesteps 100000 --n-eval-episodes 10
                     --enqueue n_steps=256,batch_size=256) ;;
+    # Ant: the preset entry (trial 0) stays near its first evaluation (86, then -4..2) and the first sampled trials
+    # fall from ~1000 (standing still) as they train; RL Zoo's TRPO Ant-v4 hyperparameters (its 2 x 1024 rollout is
+    # the base's 2048) were queued into the running study as trials 6 and 7, on SB3's 64-64 network and the
+    # preset's 256-256
+    Ant-v5) budget=(--n-trials 30 --max-trials 30 --n-timesteps 300000
+                    --enqueue learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95,net_arch=64-64
+                    --enqueue learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95) ;;
     *) budget=(--n-trials 30 --max-trials 30 --n-timesteps 300000) ;;
   esac
   echo "$(date -u +%FT%TZ) start $algo $env"

@@ -411,6 +411,23 @@ def test_a_study_of_another_objective_is_refused_without_leaving_a_folder(tmp_pa
     assert not output.exists()
 
 
+def test_enqueue_into_a_resumed_study_queues_each_point_once(tmp_path, capsys):
+    folder = tmp_path / "study"
+    command = [*CARTPOLE, "--n-trials", "1", "--output", str(folder)]
+    enqueue = ["--enqueue", "learning_rate=1e-3,n_epochs=5"]
+    assert main(command) == 0  # a new study: trial 0, the base (lr 3e-4, 10 epochs)
+    assert main([*command, *enqueue]) == 0  # resumed: the enqueued point runs next
+    assert main([*command, *enqueue]) == 0  # the same command again: the point exists, trial 2 is sampled
+    capsys.readouterr()
+    trials = load(folder, "ppo-CartPole-v1-default-task").get_trials()
+    assert [trial.state for trial in trials] == [TrialState.COMPLETE] * 3
+    assert [trial.user_attrs.get("source") for trial in trials] == ["preset default", "--enqueue", None]
+    assert (trials[0].params["learning_rate"], trials[0].params["n_epochs"]) == (3e-4, 10)
+    assert (trials[1].params["learning_rate"], trials[1].params["n_epochs"]) == (1e-3, 5)
+    assert trials[1].params["clip_range"] == trials[0].params["clip_range"]  # the rest is the base's
+    assert (trials[2].params["learning_rate"], trials[2].params["n_epochs"]) != (1e-3, 5)
+
+
 def test_enqueue_reads_numbers_yaml_reads_as_strings():
     from sb3_trust.tuning.tuner import _parse_enqueue
 

@@ -146,7 +146,7 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE,...",
-        help="an extra first trial of a new study: changes of searched hyperparameters from the preset",
+        help="a trial to run next: changes of searched hyperparameters from the base (queued once per study)",
     )
     parser.add_argument(
         "--reference-return",

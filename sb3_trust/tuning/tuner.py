@@ -91,8 +91,8 @@ class TuneSettings:
     :param timeout: seconds after which no new trial starts (a running trial is finished)
     :param max_trials: finished (complete or pruned) trials in the whole study at which every worker, on any host,
         stops
-    :param enqueue: extra first trials of a new study, each ``KEY=VALUE,KEY=VALUE`` changes of searched
-        hyperparameters from the base
+    :param enqueue: trials to run next (after the base, in a new study), each ``KEY=VALUE,KEY=VALUE`` changes of
+        searched hyperparameters from the base; a resumed study gets those it holds no trial of (any state)
     :param reference_returns: ``ENV_ID=RETURN`` items: the return that scores 1 when several envs are tuned
         (default: the env's ``reward_threshold``); a random policy scores 0
     :param seed: base of the trial seeds (trial ``k`` trains seeds ``seed + k * n_seeds + i``) and of the samplers'
@@ -251,14 +251,15 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
     spec = replace(spec, n_previous_trials=len(study.get_trials(deepcopy=False)))
     if len(settings.env_ids) > 1:
         spec = replace(spec, objective=replace(spec.objective, normalization=_normalization(study, plan)))
+    base_values = plan.space.base_values()
     if created:
-        base_values = plan.space.base_values()
         preset = base_preset(settings)
         sources = [f"config {settings.config_path}"] if settings.config_path else []
         source = " on ".join(sources + ([f"preset {preset}"] if preset else []))
         study.enqueue_trial(plan.space.parameters(base_values), user_attrs={"source": source, BASE_KEY: True})
-        for changes in plan.enqueued:
-            study.enqueue_trial(plan.space.parameters({**base_values, **changes}), user_attrs={"source": "--enqueue"})
+    for changes in plan.enqueued:  # also into a resumed study; a point it already holds is not queued again
+        parameters = plan.space.parameters({**base_values, **changes})
+        study.enqueue_trial(parameters, user_attrs={"source": "--enqueue"}, skip_if_exists=True)
 
     outcome = WorkersOutcome(exit_codes=[], crashes=[], notes=[])
     with _progress(console, settings) as progress:
