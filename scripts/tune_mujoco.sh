@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The studies behind zoo_configs/' tuned MuJoCo entries (issue 16): TRPO and PPO on HalfCheetah-v5, Hopper-v5,
-# Walker2d-v5 and Ant-v5, each from its shipped entry (trial 0), 30 trials of 300k steps on both cores; and the
-# manipulation study, PPO on FetchReach-v4 (sparse reward) from its entry with 8 environments stepped together, 20
+# Walker2d-v5 and Ant-v5, each from its shipped entry (trial 0), with RL Zoo's hyperparameters queued as a trial,
+# 30 (TRPO) or 20 (PPO) trials of 300k steps on both cores; and the manipulation study, PPO on FetchReach-v4 (sparse
+# reward) from its entry with 8 environments stepped together, 20
 # trials of 100k steps scored on 10 episodes. Each study lives in docs/studies/<algo>-<env>/study.journal: running
 # this again resumes where it stopped (a trial cut short is retried after 3 missed heartbeats), and a finished
 # study is skipped at once. Commit docs/studies/ before a session ends: the machine does not keep /work.
@@ -17,24 +18,37 @@ if [ ${#studies[@]} -eq 0 ]; then
 fi
 for study in "${studies[@]}"; do
   algo=${study%%:*} env=${study#*:}
-  case $env in
+  # RL Zoo's tuned hyperparameters for the v4 env (rl_zoo3's hyperparams/<algo>.yml), as far as the search has their
+  # dimensions (not PPO's ortho_init=False), are queued as a trial of each locomotion study: the benchmark's
+  # rl-zoo entry is the bar an entry must clear
+  zoo=()
+  case $study in
+    trpo:Ant-v5) zoo=(learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95,net_arch=64-64
+                      learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95) ;;  # and the preset's net
+    trpo:HalfCheetah-v5) zoo=(learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95,target_kl=0.04,net_arch=64-64) ;;
+    ppo:HalfCheetah-v5) zoo=(n_steps=512,batch_size=64,gamma=0.98,learning_rate=2.0633e-05,ent_coef=0.000401762,clip_range=0.1,n_epochs=20,gae_lambda=0.92,max_grad_norm=0.8,vf_coef=0.58096,net_arch=256-256,activation_fn=relu,log_std_init=-2) ;;
+    ppo:Hopper-v5) zoo=(n_steps=512,batch_size=32,gamma=0.999,learning_rate=9.80828e-05,ent_coef=0.00229519,clip_range=0.2,n_epochs=5,gae_lambda=0.99,max_grad_norm=0.7,vf_coef=0.835671,net_arch=256-256,activation_fn=relu,log_std_init=-2) ;;
+    ppo:Walker2d-v5) zoo=(n_steps=512,batch_size=32,gamma=0.99,learning_rate=5.05041e-05,ent_coef=0.000585045,clip_range=0.1,n_epochs=20,gae_lambda=0.95,max_grad_norm=1,vf_coef=0.871923,net_arch=64-64) ;;
+    ppo:Ant-v5) zoo=(n_steps=2048,batch_size=64,gamma=0.99,learning_rate=3e-4,ent_coef=0.0,clip_range=0.2,n_epochs=10,gae_lambda=0.95,max_grad_norm=0.5,vf_coef=0.5,net_arch=64-64) ;;  # SB3's defaults
+  esac
+  enqueue=()
+  for point in "${zoo[@]}"; do enqueue+=(--enqueue "$point"); done
+  case $study in
     # trial 0 is the entry with 8 envs (a rollout of 8 x 2048 steps); trial 1 keeps the entry's 2048-step
     # rollout with 8 envs and a 4x larger minibatch. Last in the queue: trial 1's configuration, trained by sb3-trust train
     # for 100k steps (seed 0), reached no success and its exploration faded (training episodes' mean return
     # -49.5 in the first 10k steps, -49.9 from 40k on); a search at this budget may see no signal at all
-    Fetch*) budget=(--n-envs 8 --n-trials 20 --max-trials 20 --n-timesteps 100000 --n-eval-episodes 10
-                    --enqueue n_steps=256,batch_size=256) ;;
-    # Ant: the preset entry (trial 0) stays near its first evaluation (86, then -4..2) and the first sampled trials
-    # fall from ~1000 (standing still) as they train; RL Zoo's TRPO Ant-v4 hyperparameters (its 2 x 1024 rollout is
-    # the base's 2048) were queued into the running study as trials 6 and 7, on SB3's 64-64 network and the
-    # preset's 256-256
-    Ant-v5) budget=(--n-trials 30 --max-trials 30 --n-timesteps 300000
-                    --enqueue learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95,net_arch=64-64
-                    --enqueue learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95) ;;
-    *) budget=(--n-trials 30 --max-trials 30 --n-timesteps 300000) ;;
+    *:Fetch*) budget=(--n-envs 8 --n-trials 20 --max-trials 20 --n-timesteps 100000 --n-eval-episodes 10
+                      --enqueue n_steps=256,batch_size=256) ;;
+    # TRPO Hopper and Walker2d (30 trials each) were tuned before the RL Zoo points were queued. TRPO Ant: its preset
+    # entry (trial 0) stays near its first evaluation (86, then -4..2), and the first sampled trials fall from ~1000
+    # (standing still) as they train; the RL Zoo points went into the running study as trials 6 and 7
+    trpo:*) budget=(--n-trials 30 --max-trials 30 --n-timesteps 300000) ;;
+    # PPO trials take ~3x TRPO's time: 20 trials
+    *) budget=(--n-trials 20 --max-trials 20 --n-timesteps 300000) ;;
   esac
   echo "$(date -u +%FT%TZ) start $algo $env"
-  sb3-trust tune --algo "$algo" --env "$env" --config "zoo_configs/$algo.yml" "${budget[@]}" \
+  sb3-trust tune --algo "$algo" --env "$env" --config "zoo_configs/$algo.yml" "${budget[@]}" ${enqueue[@]+"${enqueue[@]}"} \
     --n-jobs 2 --output "docs/studies/$algo-$env" --no-progress-bar
   echo "$(date -u +%FT%TZ) end $algo $env (exit $?)"
 done
