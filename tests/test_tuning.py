@@ -428,6 +428,44 @@ def test_enqueue_into_a_resumed_study_queues_each_point_once(tmp_path, capsys):
     assert (trials[2].params["learning_rate"], trials[2].params["n_epochs"]) != (1e-3, 5)
 
 
+def test_objective_last_scores_the_last_evaluation_and_a_study_keeps_its_objective(tmp_path, capsys, monkeypatch):
+    from sb3_trust.training import EvalResult
+    from sb3_trust.tuning import objective
+
+    returns = iter([500.0, 20.0, 100.0, 300.0])  # trial 0's two evaluations, then trial 1's
+
+    def scripted(model, env, *, n_episodes, deterministic=True):  # trained as usual, evaluated by the script
+        mean = next(returns)
+        return EvalResult(mean_reward=mean, std_reward=0.0, n_episodes=n_episodes, success_rate=None,
+                          mean_length=1.0, episode_rewards=[mean] * n_episodes)  # fmt: skip
+
+    folder = tmp_path / "study"
+    command = [*CARTPOLE, "--n-trials", "2", "--output", str(folder)]
+    with monkeypatch.context() as patch:
+        patch.setattr(objective, "evaluate", scripted)
+        assert main([*command, "--objective", "last"]) == 0
+    trials = load(folder, "ppo-CartPole-v1-default-task").get_trials()
+    assert [trial.user_attrs["evaluations"] for trial in trials] == [[500.0, 20.0], [100.0, 300.0]]
+    assert [trial.value for trial in trials] == [20.0, 300.0]  # the last of each (best: 500 and 300)
+    assert load(folder, "ppo-CartPole-v1-default-task").best_trial.number == 1
+    capsys.readouterr()
+    assert main(command) == 2  # resumed with the default objective (best): refused, nothing run
+    err = capsys.readouterr().err.strip()
+    assert "was made with objective='last', not 'best'" in err
+    assert "\n" not in err
+    # a study made before the setting existed records none: it was made with 'best'
+    older = tmp_path / "older"
+    assert main([*CARTPOLE, "--n-trials", "1", "--output", str(older)]) == 0
+    journal = older / JOURNAL_FILE
+    lines = journal.read_text().splitlines(keepends=True)
+    kept = [line for line in lines if '"objective"' not in line]
+    assert len(kept) == len(lines) - 1  # the one operation that recorded it
+    journal.write_text("".join(kept))
+    capsys.readouterr()
+    assert main([*CARTPOLE, "--n-trials", "1", "--output", str(older), "--objective", "last"]) == 2
+    assert "was made with objective='best', not 'last'" in capsys.readouterr().err
+
+
 def test_enqueue_reads_numbers_yaml_reads_as_strings():
     from sb3_trust.tuning.tuner import _parse_enqueue
 

@@ -29,6 +29,7 @@ from sb3_trust.arguments import (
 from sb3_trust.config import BadInput
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import ALGORITHMS
+from sb3_trust.tuning.objective import OBJECTIVES
 from sb3_trust.tuning.report import BEST_FILE
 from sb3_trust.tuning.spaces import SEARCH_MODES, SpaceContext, describe_modes
 from sb3_trust.tuning.study import DEFAULT_PRUNER, DEFAULT_SAMPLER, JOURNAL_FILE, PRUNERS, SAMPLERS
@@ -42,11 +43,11 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = textwrap.fill(
         "Tune hyperparameters with Optuna, starting from a preset or a --config entry (trial 0 of a new study, "
         "trained exactly as given). Each trial trains --n-seeds seeds for --n-timesteps steps, evaluates them "
-        "deterministically --n-evaluations times (reported to the pruner), and scores the best of the "
-        f"per-evaluation means over seeds. Writes {BEST_FILE} (RL Zoo format, constructor argument names: "
-        f"sb3-trust train --config DIR/{BEST_FILE}), trials.csv and PNG plots into --output; the study lives in "
-        f"DIR/{JOURNAL_FILE} unless --storage says otherwise, so the same command again resumes it, and workers on "
-        "many machines share one study through an RDB --storage URL.",
+        "deterministically --n-evaluations times (reported to the pruner), and scores the best (or, with "
+        f"--objective last, the last) of the per-evaluation means over seeds. Writes {BEST_FILE} (RL Zoo format, "
+        f"constructor argument names: sb3-trust train --config DIR/{BEST_FILE}), trials.csv and PNG plots into "
+        f"--output; the study lives in DIR/{JOURNAL_FILE} unless --storage says otherwise, so the same command "
+        "again resumes it, and workers on many machines share one study through an RDB --storage URL.",
         width=100,
     )
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -114,6 +115,12 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--n-eval-episodes", type=positive_int, default=5, metavar="N", help="episodes per evaluation (default 5)"
+    )
+    parser.add_argument(
+        "--objective",
+        default="best",
+        choices=list(OBJECTIVES),
+        help="a trial's value: the best of its evaluations, or the last one, RL Zoo's (default: best)",
     )
     parser.add_argument(
         "--pruner",
@@ -207,6 +214,7 @@ def settings_from_args(args: argparse.Namespace, *, command: str = "") -> TuneSe
         n_seeds=args.n_seeds,
         n_evaluations=args.n_evaluations,
         n_eval_episodes=args.n_eval_episodes,
+        objective=args.objective,
         pruner=args.pruner,
         sampler=args.sampler,
         n_startup_trials=args.n_startup_trials,
@@ -242,6 +250,7 @@ def canonical_command(args: argparse.Namespace) -> str:
         ("--n-seeds", args.n_seeds),
         ("--n-evaluations", args.n_evaluations),
         ("--n-eval-episodes", args.n_eval_episodes),
+        ("--objective", args.objective),
         ("--pruner", args.pruner),
         ("--sampler", args.sampler),
         ("--n-startup-trials", args.n_startup_trials),

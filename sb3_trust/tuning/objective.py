@@ -6,10 +6,13 @@ env id) are trained side by side in ``n_evaluations`` chunks; after each chunk e
 deterministically on its own evaluation environment, and the mean over seeds (over envs, of per-env normalized
 returns, when there are several) is reported to the pruner.
 
-Objective value: the best of these per-evaluation means. RL Zoo's tuner returns the last evaluation, so one
-unlucky evaluation at the end sinks a good config; the best evaluation is what an ``EvalCallback`` keeps, and
-averaging over seeds *before* taking the maximum keeps the maximum from rewarding single lucky runs. The last
-mean is recorded too (user attribute ``final_return``), with every evaluation (``evaluations``).
+Objective value (``objective``): ``best``, the default, is the best of these per-evaluation means. RL Zoo's tuner
+returns the last evaluation, so one unlucky evaluation at the end sinks a good config; the best evaluation is what
+an ``EvalCallback`` keeps, and averaging over seeds *before* taking the maximum keeps the maximum from rewarding
+single lucky runs. ``last`` is RL Zoo's: the last mean, for tasks where an early evaluation can score well for the
+wrong reason (Ant's robot standing still earns about 1,000 before it learns to walk, and many trials lose that as
+they train) or where what counts is the return at the end of the budget. Whichever scores, the last mean is
+recorded too (user attribute ``final_return``), with every evaluation (``evaluations``).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from sb3_trust.config import RunConfig
 from sb3_trust.training import EVAL_SEED_OFFSET, build_model, evaluate, make_env
 from sb3_trust.tuning.spaces import SearchSpace
 
+OBJECTIVES = ("best", "last")  # a trial's value: the best of its evaluations, or the last
 # seeds of a trial: seed + number * n_seeds + k, so that no two trials share one
 RETRIED_TRIAL_KEY = "failed_trial"  # set by Optuna's retry callback on a retried trial: the original number
 BASE_KEY = "base"  # user attribute of the enqueued base trial (trial 0): it trains the base's hyperparameters
@@ -54,6 +58,8 @@ class Objective:
     n_seeds: int = 1
     n_evaluations: int = 5
     n_eval_episodes: int = 5
+    objective: str = "best"
+    """The trial's value: ``best`` (the best per-evaluation mean) or ``last`` (the last one)."""
     seed: int = 0
     device: str = "auto"
     normalization: Mapping[str, tuple[float, float]] | None = None
@@ -126,7 +132,7 @@ class Objective:
         trial.set_user_attr("final_return", scores[-1])
         best = int(np.argmax(scores))
         trial.set_user_attr("best_evaluation_timestep", evaluation_timestep(best, runs[0].n_timesteps, len(scores)))
-        return max(scores)
+        return max(scores) if self.objective == "best" else scores[-1]
 
     def score(self, returns: Mapping[str, Sequence[float]]) -> float:
         """Mean over seeds; with several env ids, the mean over envs of ``(mean - random) / (reference - random)``."""

@@ -66,6 +66,8 @@ except ImportError:  # pragma: no cover - Optuna < 4.9
 
 JOURNAL_FILE = "study.journal"
 HEARTBEAT_KEY = "heartbeat"
+# what a study made before an objective setting existed was made with (it records none)
+RECORDED_BEFORE = {"objective": "best"}
 # a trial whose heartbeat is older than this many intervals is taken for dead
 GRACE_INTERVALS = 3
 # a killed worker's trial is retried at most this many times (then it stays failed)
@@ -346,7 +348,7 @@ def create_or_load(
         return study, True
     if study.direction != optuna.study.StudyDirection.MAXIMIZE:
         raise BadInput(f"study {spec.study_name!r} minimizes; sb3-trust's studies maximize the return")
-    recorded = study.user_attrs
+    recorded = {**RECORDED_BEFORE, **study.user_attrs}
     for key, value in check.items():
         if key in recorded and recorded[key] != value and key == "search_space":
             raise BadInput(

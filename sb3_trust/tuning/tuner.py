@@ -24,7 +24,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from sb3_trust.config import BadInput, RunConfig, to_zoo_entry
 from sb3_trust.presets import PRESETS
 from sb3_trust.training import build_model, open_env, resolve_run_config
-from sb3_trust.tuning.objective import BASE_KEY, Objective, random_return
+from sb3_trust.tuning.objective import BASE_KEY, OBJECTIVES, Objective, random_return
 from sb3_trust.tuning.report import BEST_FILE, TRIALS_FILE, best_config, print_summary, write_plots, write_trials_csv
 from sb3_trust.tuning.spaces import SEARCH_MODES, SearchMode, SearchSpace, search_space
 from sb3_trust.tuning.study import (
@@ -81,9 +81,10 @@ class TuneSettings:
     :param output: the output folder; default ``runs/tune_<study name>``
     :param n_jobs: worker processes on this machine (processes, not threads: training holds the GIL)
     :param n_seeds: seeds each trial trains; the objective averages over them
-    :param n_evaluations: deterministic evaluations during a trial's training, each reported to the pruner; the
-        trial's value is the best of the per-evaluation means over seeds
+    :param n_evaluations: deterministic evaluations during a trial's training, each reported to the pruner
     :param n_eval_episodes: episodes per evaluation (per seed)
+    :param objective: a trial's value: ``best`` (the best of the per-evaluation means over seeds) or ``last`` (the
+        last one, RL Zoo's); a study keeps the one it was made with
     :param pruner: ``median``, ``halving`` (successive halving), ``hyperband`` or ``none``
     :param sampler: ``tpe`` (independent TPE), ``multivariate-tpe`` (one joint model) or ``random``
     :param n_startup_trials: random trials before TPE models the results, and trials finished before the median
@@ -120,6 +121,7 @@ class TuneSettings:
     n_seeds: int = 1
     n_evaluations: int = 5
     n_eval_episodes: int = 5
+    objective: str = "best"
     pruner: str = DEFAULT_PRUNER
     sampler: str = DEFAULT_SAMPLER
     n_startup_trials: int = 5
@@ -209,6 +211,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
             n_seeds=settings.n_seeds,
             n_evaluations=settings.n_evaluations,
             n_eval_episodes=settings.n_eval_episodes,
+            objective=settings.objective,
             seed=settings.seed,
             device=settings.device,
         ),
@@ -227,6 +230,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         "n_seeds": settings.n_seeds,
         "n_evaluations": settings.n_evaluations,
         "n_eval_episodes": settings.n_eval_episodes,
+        "objective": settings.objective,
     }
     try:
         study, created = create_or_load(
@@ -357,6 +361,8 @@ def _plan(settings: TuneSettings) -> _Plan:
         _check_positive("max_trials", settings.max_trials)
     if settings.timeout is not None and not settings.timeout > 0:
         raise BadInput(f"--timeout must be a positive number of seconds, got {settings.timeout!r}")
+    if settings.objective not in OBJECTIVES:
+        raise BadInput(f"unknown objective {settings.objective!r}: choose one of {', '.join(OBJECTIVES)}")
     if settings.n_startup_trials < 0:
         raise BadInput(f"--n-startup-trials must be 0 or more, got {settings.n_startup_trials}")
     if settings.n_evaluations > settings.n_timesteps:
