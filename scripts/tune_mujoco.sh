@@ -1,26 +1,56 @@
 #!/usr/bin/env bash
-# The studies behind zoo_configs/' tuned MuJoCo entries (issue 16): TRPO and PPO on HalfCheetah-v5, Hopper-v5,
-# Walker2d-v5 and Ant-v5, each from its shipped entry (trial 0), with RL Zoo's hyperparameters queued as a trial,
-# 30 (TRPO) or 20 (PPO) trials of 300k steps on both cores; and the manipulation study, PPO on FetchReach-v4 (sparse
-# reward) from its entry with 8 environments stepped together, 20
-# trials of 100k steps scored on 10 episodes. Each study lives in docs/studies/<algo>-<env>/study.journal: running
-# this again resumes where it stopped (a trial cut short is retried after 3 missed heartbeats), and a finished
-# study is skipped at once. Commit docs/studies/ before a session ends: the machine does not keep /work.
+# The studies behind zoo_configs/' tuned MuJoCo entries (issue 16). Each study lives in
+# docs/studies/<algo>-<env>[-1m]/study.journal: running this again resumes where it stopped (a trial cut short is
+# retried after 3 missed heartbeats), and a finished study is skipped at once. Commit docs/studies/ before a session
+# ends: the machine does not keep /work.
 #
-#   nohup scripts/tune_mujoco.sh > tune_mujoco.log 2>&1 &      # all of them, in this order
-#   scripts/tune_mujoco.sh trpo:Hopper-v5 ppo:Hopper-v5         # some
+# <algo>:<env>: from the shipped entry (trial 0), with RL Zoo's hyperparameters queued as a trial, 30 (TRPO) or 20
+#   (PPO) trials of 300k steps, each scored by the best of 5 evaluations; and the manipulation study, PPO on
+#   FetchReach-v4 (sparse reward) from its entry with 8 environments stepped together, 20 trials of 100k steps
+#   scored on 10 episodes.
+# <algo>:<env>:1m: from RL Zoo's tuned hyperparameters for the v4 env (trial 0, written to the study's base.yml by
+#   scripts/bench_mujoco.py's rl_zoo_entry, as the benchmark's rl-zoo entry trains them), 30 trials of 1M steps,
+#   the benchmark's budget, each scored by its last evaluation (10 episodes), as the benchmark scores a run. The
+#   network (SB3's 64-64) and the in-model normalization stay RL Zoo's: a 1M-step TRPO Walker2d run of the 64-64
+#   network took 339-391 CPU seconds in docs/benchmark.csv, of the 256-256 one 1,660-1,713 (other sessions and loads). The 300k studies'
+#   best-of-5 scores predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and 1553.8 on its first
+#   two benchmark seeds, RL Zoo's hyperparameters 4456.5 over five).
+#
+#   nohup scripts/tune_mujoco.sh > tune_mujoco.log 2>&1 &      # the 1M-step studies, in this order
+#   scripts/tune_mujoco.sh trpo:Hopper-v5 ppo:Hopper-v5:1m      # some
+#   JOBS=1 scripts/tune_mujoco.sh trpo:Walker2d-v5:1m           # one worker (default 2)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 studies=("$@")
 if [ ${#studies[@]} -eq 0 ]; then
-  studies=(trpo:Hopper-v5 trpo:Walker2d-v5 trpo:Ant-v5 trpo:HalfCheetah-v5
-           ppo:HalfCheetah-v5 ppo:Hopper-v5 ppo:Walker2d-v5 ppo:Ant-v5 ppo:FetchReach-v4)
+  studies=(trpo:Walker2d-v5:1m trpo:Hopper-v5:1m trpo:HalfCheetah-v5:1m trpo:Ant-v5:1m
+           ppo:HalfCheetah-v5:1m ppo:Hopper-v5:1m ppo:Walker2d-v5:1m ppo:Ant-v5:1m ppo:FetchReach-v4)
 fi
 for study in "${studies[@]}"; do
-  algo=${study%%:*} env=${study#*:}
+  algo=${study%%:*} rest=${study#*:}
+  env=${rest%%:*} kind=${rest#"$env"}
+  output="docs/studies/$algo-$env"
+  if [ "$kind" = ":1m" ]; then
+    output="$output-1m"
+    mkdir -p "$output"
+    [ -f "$output/base.yml" ] || python -c "
+import sys, yaml; sys.path.insert(0, 'scripts')
+from bench_mujoco import rl_zoo_entry
+entry, _, source = rl_zoo_entry('$algo', '$env')
+print('# RL Zoo\'s tuned entry as the benchmark\'s rl-zoo entry trains it:', source)
+print(yaml.safe_dump({'$env': entry}, sort_keys=False), end='')" > "$output/base.yml" || exit 1
+    echo "$(date -u +%FT%TZ) start $algo $env 1M"
+    sb3-trust tune --algo "$algo" --env "$env" --config "$output/base.yml" --n-trials 30 --max-trials 30 \
+      --n-timesteps 1000000 --objective last --n-eval-episodes 10 \
+      --fixed net_arch normalize_observations normalize_rewards \
+      --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
+    status=$?
+    echo "$(date -u +%FT%TZ) end $algo $env 1M (exit $status)"
+    continue
+  fi
   # RL Zoo's tuned hyperparameters for the v4 env (rl_zoo3's hyperparams/<algo>.yml), as far as the search has their
-  # dimensions (not PPO's ortho_init=False), are queued as a trial of each locomotion study: the benchmark's
-  # rl-zoo entry is the bar an entry must clear
+  # dimensions (not PPO's ortho_init=False), are queued as a trial of each 300k study: the benchmark's rl-zoo entry
+  # is the bar an entry must clear
   zoo=()
   case $study in
     trpo:Ant-v5) zoo=(learning_rate=1e-3,n_critic_updates=20,gamma=0.99,gae_lambda=0.95,net_arch=64-64
@@ -49,6 +79,7 @@ for study in "${studies[@]}"; do
   esac
   echo "$(date -u +%FT%TZ) start $algo $env"
   sb3-trust tune --algo "$algo" --env "$env" --config "zoo_configs/$algo.yml" "${budget[@]}" ${enqueue[@]+"${enqueue[@]}"} \
-    --n-jobs 2 --output "docs/studies/$algo-$env" --no-progress-bar
-  echo "$(date -u +%FT%TZ) end $algo $env (exit $?)"
+    --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
+  status=$?
+  echo "$(date -u +%FT%TZ) end $algo $env (exit $status)"
 done

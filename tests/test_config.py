@@ -346,17 +346,18 @@ def test_a_wrapper_ended_episode_is_reported_even_if_the_env_reuses_its_info_dic
     assert "episode" not in info
 
 
-# The entries of zoo_configs/ that a study chose or confirmed (scripts/tune_mujoco.sh, docs/results.md)
-TUNED_ENTRIES = [("trpo", "Hopper-v5"), ("trpo", "Walker2d-v5")]
+# The entries of zoo_configs/ that a study chose or confirmed, with the study's folder in docs/studies/
+# (scripts/tune_mujoco.sh, docs/results.md)
+TUNED_ENTRIES = [("trpo", "Hopper-v5", "trpo-Hopper-v5"), ("trpo", "Walker2d-v5", "trpo-Walker2d-v5")]
 
 
-@pytest.mark.parametrize(("algo", "env_id"), TUNED_ENTRIES)
-def test_tuned_entries_train_their_studys_best_trial(algo: str, env_id: str):
+@pytest.mark.parametrize(("algo", "env_id", "folder"), TUNED_ENTRIES)
+def test_tuned_entries_train_their_studys_best_trial(algo: str, env_id: str, folder: str):
     """A tuned entry of zoo_configs/<algo>.yml resolves to what its study's best.yml resolves to (every
     constructor argument, n_envs, policy, normalization, wrappers), the budget aside, and the comment above it
     names the study's folder: an edit of either that the other does not follow fails here."""
     shipped = ZOO_CONFIGS / f"{algo}.yml"
-    study = ZOO_CONFIGS.parent / "docs" / "studies" / f"{algo}-{env_id}"
+    study = ZOO_CONFIGS.parent / "docs" / "studies" / folder
     entry, best = (
         to_zoo_entry(resolve_run_config(algo=algo, env_id=env_id, config_path=path, n_timesteps=10**6, seed=0))
         for path in (shipped, study / "best.yml")
@@ -369,4 +370,4 @@ def test_tuned_entries_train_their_studys_best_trial(algo: str, env_id: str):
         if not line.startswith("#"):
             break
         comment.append(line)
-    assert f"docs/studies/{algo}-{env_id}/" in " ".join(comment)
+    assert f"docs/studies/{folder}/" in " ".join(comment)
