@@ -83,27 +83,34 @@ HalfCheetah-v5: &locomotion
 Hopper-v5:
   <<: *locomotion
 
-# Tuned by its study (issue 16), docs/studies/trpo-Walker2d-v5/: trial 26 of 30, the locomotion preset with a
-# looser trust region (target_kl 0.028 for 0.01), GAE lambda 0.89 for 0.97, 19 critic epochs for 15, and critic
-# learning rate, gamma and CG damping close to the preset's.
-#   scripts/tune_mujoco.sh trpo:Walker2d-v5, i.e. sb3-trust tune --algo trpo --env Walker2d-v5 --config
-#   zoo_configs/trpo.yml --n-trials 30 --max-trials 30 --n-timesteps 300000 --n-jobs 2 --output
-#   docs/studies/trpo-Walker2d-v5 (task search, TPE, median pruner): 300k steps on one seed per trial (seeds
-#   0-31), scored by the best of 5 deterministic evaluations of 5 episodes. This entry (trial 26, seed 26):
-#   3473.4 (evaluations 431, 1765, 2223, 3181, 3473); the next, trials 29 and 0 (the preset entry, seed 0):
-#   2468.1 and 2230.3. 18 trials complete, 12 pruned, 2 cut by a session's end. 2026-12-23, 17:38-20:50,
-#   commits 242656a-c0159bb (sb3_trust/ as at ff1b3d9). One seed per trial: the benchmark's 5 seeds are its test.
-# Before the study (the preset entry), one seed: 541.8 +/- 11.4 over 10 deterministic episodes after 100k steps.
+# RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml Walker2d-v4, SB3's 64-64 network), kept
+# by the 1M-step study (issue 16), docs/studies/trpo-Walker2d-v5-1m/: none of its 30 trials beat them.
+#   scripts/tune_mujoco.sh trpo:Walker2d-v5:1m, i.e. sb3-trust tune --algo trpo --env Walker2d-v5 --config
+#   docs/studies/trpo-Walker2d-v5-1m/base.yml --n-trials 30 --max-trials 30 --n-timesteps 1000000 --objective
+#   last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1 --output
+#   docs/studies/trpo-Walker2d-v5-1m, two such workers (task search, TPE, median pruner): 1M steps on one seed per
+#   trial (seeds 0-29), scored by the last of 5 deterministic evaluations of 10 episodes. This entry (trial 0):
+#   4538.9; the next, trials 13 and 22: 4520.1 and 4414.1. 12 trials complete, 18 pruned. 2026-12-23,
+#   23:08-23:45, commits 558726d-a3b4341.
+# It replaces the entry of the 300k-step study (docs/studies/trpo-Walker2d-v5/, trial 26: the locomotion preset
+# with target_kl 0.028, GAE lambda 0.89, 19 critic epochs), whose first two benchmark runs ended at 3709.8 and
+# 1553.8 (docs/benchmark.csv).
 Walker2d-v5:
-  <<: *locomotion
-  learning_rate: !!float 0.00012037096432444927
-  gamma: 0.9954969894728047
-  gae_lambda: 0.8907050637809222
-  n_critic_updates: 19
-  target_kl: 0.02825781340614622
-  cg_damping: 0.1193534982714963
-  # the preset's network (the specification's), named as the study's trials name it
-  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh)"
+  normalize: true
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-3
+  n_steps: 1024
+  batch_size: 128
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_critic_updates: 20
+  cg_max_steps: 25
+  cg_damping: 0.1
+  target_kl: 0.01
+  sub_sampling_factor: 1
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return 3.3 +/- 12.4 over 10
