@@ -15,21 +15,43 @@
 #   network took 339-391 CPU seconds in docs/benchmark.csv, of the 256-256 one 1,660-1,713 (other sessions and loads). The 300k studies'
 #   best-of-5 scores predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and 1553.8 on its first
 #   two benchmark seeds, RL Zoo's hyperparameters 4456.5 over five).
+# <algo>:<env>:1m-confirm: after the 1M-step study, its base (RL Zoo's point) and its two best sampled trials
+#   (scripts/study_top.py) trained again on 3 more seeds each (1000-1008, apart from the study's 0-29 and the
+#   benchmark's), no pruning, scored by the mean over seeds of the last evaluation: one seed per trial left the
+#   study's ranking to its seeds' luck (TRPO Walker2d: 4538.9, 4520.1, 4414.1 for the first three). The best
+#   mean is the entry the benchmark tests.
 #
-#   nohup scripts/tune_mujoco.sh > tune_mujoco.log 2>&1 &      # the 1M-step studies, in this order
+#   nohup scripts/tune_mujoco.sh > tune_mujoco.log 2>&1 &      # the 1M-step studies and confirmations, in order
 #   scripts/tune_mujoco.sh trpo:Hopper-v5 ppo:Hopper-v5:1m      # some
 #   JOBS=1 scripts/tune_mujoco.sh trpo:Walker2d-v5:1m           # one worker (default 2)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 studies=("$@")
 if [ ${#studies[@]} -eq 0 ]; then
-  studies=(trpo:Walker2d-v5:1m trpo:Hopper-v5:1m trpo:HalfCheetah-v5:1m trpo:Ant-v5:1m
-           ppo:HalfCheetah-v5:1m ppo:Hopper-v5:1m ppo:Walker2d-v5:1m ppo:Ant-v5:1m ppo:FetchReach-v4)
+  studies=()
+  for algo in trpo ppo; do
+    for env in Walker2d-v5 Hopper-v5 HalfCheetah-v5 Ant-v5; do studies+=("$algo:$env:1m" "$algo:$env:1m-confirm"); done
+  done
+  studies+=(ppo:FetchReach-v4)
 fi
 for study in "${studies[@]}"; do
   algo=${study%%:*} rest=${study#*:}
   env=${rest%%:*} kind=${rest#"$env"}
   output="docs/studies/$algo-$env"
+  if [ "$kind" = ":1m-confirm" ]; then
+    study_dir="$output-1m" output="$output-1m-confirm"
+    points=$(python scripts/study_top.py "$study_dir" --top 2) || exit 1
+    enqueue=()
+    while read -r point; do [ -n "$point" ] && enqueue+=(--enqueue "$point"); done <<< "$points"
+    echo "$(date -u +%FT%TZ) start $algo $env 1M confirmation"
+    sb3-trust tune --algo "$algo" --env "$env" --config "$study_dir/base.yml" --n-trials 3 --max-trials 3 \
+      --n-timesteps 1000000 --objective last --n-eval-episodes 10 --n-seeds 3 --seed 1000 --pruner none \
+      --fixed net_arch normalize_observations normalize_rewards ${enqueue[@]+"${enqueue[@]}"} \
+      --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
+    status=$?
+    echo "$(date -u +%FT%TZ) end $algo $env 1M confirmation (exit $status)"
+    continue
+  fi
   if [ "$kind" = ":1m" ]; then
     output="$output-1m"
     mkdir -p "$output"

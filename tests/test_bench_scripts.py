@@ -13,6 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 
 from _docs import MarkerError, require_markers, write_between_markers
 from bench_mujoco import ZeroActions, evaluation_steps
+from study_top import top_points
 
 
 @pytest.mark.parametrize(
@@ -80,3 +81,25 @@ def test_marker_errors_are_one_line_and_leave_the_file_alone(tmp_path: Path):
         with pytest.raises(MarkerError, match=message):
             write_between_markers(path, "t", "x")
         assert (path.read_bytes() if path.exists() else None) == before
+
+
+def test_study_top_points_are_the_best_complete_sampled_trials(tmp_path: Path):
+    """The two best complete trials, not the base (trial 0) even where it scores highest, nor a pruned trial above
+    them; each as the values the tuner recorded, gamma for one_minus_gamma, unset dimensions (sde_sample_freq
+    without use_sde) left out."""
+    header = "number,value,params_n_steps,params_one_minus_gamma,params_sde_sample_freq,params_use_sde,"
+    header += "user_attrs_base,user_attrs_gamma,user_attrs_n_steps,user_attrs_sde_sample_freq,user_attrs_use_sde,state"
+    rows = [
+        "0,4538.9,1024,0.01,,False,True,0.99,1024,,False,COMPLETE",  # the base: best, but not a sampled trial
+        "1,438.2,4096,0.004,64,True,,0.996,4096,64,True,COMPLETE",
+        "2,5000.0,512,0.02,,False,,0.98,512,,False,PRUNED",  # pruned: its value is an intermediate one
+        "3,4520.1,2048,0.0057,,False,,0.9943,2048,,False,COMPLETE",
+        "4,,256,0.1,,False,,0.9,256,,False,FAIL",
+    ]
+    path = tmp_path / "trials.csv"
+    path.write_text("\n".join([header, *rows]) + "\n", encoding="utf-8")
+    assert top_points(path, 2) == [
+        "n_steps=2048,gamma=0.9943,use_sde=False",
+        "n_steps=4096,gamma=0.996,sde_sample_freq=64,use_sde=True",
+    ]
+    assert top_points(path, 5) == top_points(path, 2)  # only two sampled trials completed
