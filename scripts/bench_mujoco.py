@@ -1048,7 +1048,10 @@ def _difference(ours: EntrySummary, reference: EntrySummary) -> tuple[str, str]:
     if len(ours.seeds) < 2:
         return fmt(ours.mean - reference.mean), "n/a (one seed)"
     low, high = paired_difference_interval(ours.returns(), reference.returns(), ours.resamples)
-    return f"{fmt(ours.mean - reference.mean)} [{fmt(low)}, {fmt(high)}]", verdict(low, high)
+    judged = verdict(low, high)
+    if len({row["config"] for row in [*ours.finals, *reference.finals]}) == 1:
+        judged += "; the entry is RL Zoo's configuration"  # the same seeds then train the same policies
+    return f"{fmt(ours.mean - reference.mean)} [{fmt(low)}, {fmt(high)}]", judged
 
 
 def _difference_cell(ours: EntrySummary, reference: EntrySummary) -> str:

@@ -12,7 +12,7 @@ from gymnasium import spaces
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 
 from _docs import MarkerError, require_markers, write_between_markers
-from bench_mujoco import ZeroActions, evaluation_steps
+from bench_mujoco import EntrySummary, RunRecord, ZeroActions, _difference, evaluation_steps
 from study_top import top_points
 
 
@@ -103,3 +103,26 @@ def test_study_top_points_are_the_best_complete_sampled_trials(tmp_path: Path):
         "n_steps=4096,gamma=0.996,sde_sample_freq=64,use_sde=True",
     ]
     assert top_points(path, 5) == top_points(path, 2)  # only two sampled trials completed
+
+
+def _summary(entry: str, config: str, finals: list[float]) -> EntrySummary:
+    runs = {
+        seed: RunRecord(
+            ("trpo", "Walker2d-v5", entry, seed), [{"final": 1, "mean_return": value, "config": config}], False
+        )
+        for seed, value in enumerate(finals)
+    }
+    return EntrySummary("trpo", "Walker2d-v5", entry, list(runs), runs, resamples=200)
+
+
+def test_difference_names_an_entry_that_is_rl_zoos_configuration():
+    """sb3-trust - rl-zoo on the same seeds: finals 4700, 3800 against 4600, 3800 differ by +100 and 0 (mean +50,
+    every resample's mean within [0, 100]: contains 0); the same finals under one configuration hash are RL Zoo's
+    configuration run again, and the verdict says so."""
+    reference = _summary("rl-zoo", "aaa", [4600.0, 3800.0])
+    interval, judged = _difference(_summary("sb3-trust", "bbb", [4700.0, 3800.0]), reference)
+    assert interval == "50.0 [0.000, 100.0]"
+    assert judged == "at least as good (contains 0)"
+    interval, judged = _difference(_summary("sb3-trust", "aaa", [4600.0, 3800.0]), reference)
+    assert interval == "0.000 [0.000, 0.000]"
+    assert judged == "at least as good (contains 0); the entry is RL Zoo's configuration"
