@@ -91,7 +91,9 @@ Hopper-v5:
 #   docs/studies/trpo-Walker2d-v5-1m, two such workers (task search, TPE, median pruner): 1M steps on one seed per
 #   trial (seeds 0-29), scored by the last of 5 deterministic evaluations of 10 episodes. This entry (trial 0):
 #   4538.9; the next, trials 13 and 22: 4520.1 and 4414.1. 12 trials complete, 18 pruned. 2026-12-23,
-#   23:08-23:45, commits 558726d-a3b4341.
+#   23:08-23:45, commits 558726d-a3b4341. Trained again on 3 more seeds each (scripts/tune_mujoco.sh
+#   trpo:Walker2d-v5:1m-confirm, docs/studies/trpo-Walker2d-v5-1m-confirm/, seeds 1000-1008, 2026-12-24,
+#   00:06-00:27): this entry 5124.5, trial 13's point 3427.3, trial 22's 4103.6 (means of the last evaluation).
 # It replaces the entry of the 300k-step study (docs/studies/trpo-Walker2d-v5/, trial 26: the locomotion preset
 # with target_kl 0.028, GAE lambda 0.89, 19 critic epochs), whose first two benchmark runs ended at 3709.8 and
 # 1553.8 (docs/benchmark.csv).
