@@ -466,6 +466,29 @@ def test_objective_last_scores_the_last_evaluation_and_a_study_keeps_its_objecti
     assert "was made with objective='best', not 'last'" in capsys.readouterr().err
 
 
+def test_a_trial_records_each_seeds_last_evaluation(tmp_path, monkeypatch):
+    """With 2 seeds the objective is the mean over seeds, and each seed's own last return is kept: evaluations
+    (seed 0, seed 1) of 10 and 30, then 40 and 100, score 20 and 70; the trial's value is 70 (best and last)."""
+    from sb3_trust.training import EvalResult
+    from sb3_trust.tuning import objective
+
+    returns = iter([10.0, 30.0, 40.0, 100.0])
+
+    def scripted(model, env, *, n_episodes, deterministic=True):
+        mean = next(returns)
+        return EvalResult(mean_reward=mean, std_reward=0.0, n_episodes=n_episodes, success_rate=None,
+                          mean_length=1.0, episode_rewards=[mean] * n_episodes)  # fmt: skip
+
+    folder = tmp_path / "study"
+    monkeypatch.setattr(objective, "evaluate", scripted)
+    assert main([*CARTPOLE, "--n-trials", "1", "--n-seeds", "2", "--output", str(folder)]) == 0
+    (trial,) = load(folder, "ppo-CartPole-v1-default-task").get_trials()
+    assert trial.user_attrs["seeds"] == [0, 1]
+    assert trial.user_attrs["evaluations"] == [20.0, 70.0]
+    assert trial.user_attrs["final_returns"] == {"CartPole-v1": [40.0, 100.0]}
+    assert trial.value == 70.0
+
+
 def test_enqueue_reads_numbers_yaml_reads_as_strings():
     from sb3_trust.tuning.tuner import _parse_enqueue
 

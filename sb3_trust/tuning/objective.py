@@ -12,7 +12,8 @@ an ``EvalCallback`` keeps, and averaging over seeds *before* taking the maximum 
 single lucky runs. ``last`` is RL Zoo's: the last mean, for tasks where an early evaluation can score well for the
 wrong reason (Ant's robot standing still earns about 1,000 before it learns to walk, and many trials lose that as
 they train) or where what counts is the return at the end of the budget. Whichever scores, the last mean is
-recorded too (user attribute ``final_return``), with every evaluation (``evaluations``).
+recorded too (user attribute ``final_return``), with every evaluation (``evaluations``) and, per env id, each
+seed's last evaluation (``final_returns``, in the order of ``seeds``), the spread the mean hides.
 """
 
 from __future__ import annotations
@@ -130,6 +131,7 @@ class Objective:
                     env.close()
         trial.set_user_attr("evaluations", scores)
         trial.set_user_attr("final_return", scores[-1])
+        trial.set_user_attr("final_returns", returns)  # per env id, each seed's last evaluation (order of "seeds")
         best = int(np.argmax(scores))
         trial.set_user_attr("best_evaluation_timestep", evaluation_timestep(best, runs[0].n_timesteps, len(scores)))
         return max(scores) if self.objective == "best" else scores[-1]
