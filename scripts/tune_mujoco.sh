@@ -9,12 +9,13 @@
 #   FetchReach-v4 (sparse reward) from its entry with 8 environments stepped together, 20 trials of 100k steps
 #   scored on 10 episodes.
 # <algo>:<env>:1m: from RL Zoo's tuned hyperparameters for the v4 env (trial 0, written to the study's base.yml by
-#   scripts/bench_mujoco.py's rl_zoo_entry, as the benchmark's rl-zoo entry trains them), 30 trials of 1M steps,
-#   the benchmark's budget, each scored by its last evaluation (10 episodes), as the benchmark scores a run. The
-#   network (SB3's 64-64) and the in-model normalization stay RL Zoo's: a 1M-step TRPO Walker2d run of the 64-64
-#   network took 339-391 CPU seconds in docs/benchmark.csv, of the 256-256 one 1,660-1,713 (other sessions and loads). The 300k studies'
-#   best-of-5 scores predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and 1553.8 on its first
-#   two benchmark seeds, RL Zoo's hyperparameters 4456.5 over five).
+#   scripts/bench_mujoco.py's rl_zoo_entry, as the benchmark's rl-zoo entry trains them), 30 (PPO: 20) trials of
+#   1M steps, the benchmark's budget, each scored by its last evaluation (10 episodes), as the benchmark scores a
+#   run. The network (RL Zoo's entry's: SB3's 64-64 where it names none) and the in-model normalization are fixed:
+#   a 1M-step TRPO Walker2d run of the 64-64 network took 153-165 CPU seconds on 2026-12-23 (docs/benchmark.csv),
+#   the 256-256 one 1,660-1,713 on a slower machine the session before. The 300k studies' best-of-5 scores
+#   predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and 1553.8 on its first two benchmark
+#   seeds, RL Zoo's hyperparameters 4456.5 over five).
 # <algo>:<env>:1m-confirm: after the 1M-step study, its base (RL Zoo's point) and its two best sampled trials
 #   (scripts/study_top.py) trained again on 3 more seeds each (1000-1008, apart from the study's 0-29 and the
 #   benchmark's), no pruning, scored by the mean over seeds of the last evaluation: one seed per trial left the
@@ -61,8 +62,10 @@ from bench_mujoco import rl_zoo_entry
 entry, _, source = rl_zoo_entry('$algo', '$env')
 print('# RL Zoo\'s tuned entry as the benchmark\'s rl-zoo entry trains it:', source)
 print(yaml.safe_dump({'$env': entry}, sort_keys=False), end='')" > "$output/base.yml" || exit 1
+    trials=30
+    [ "$algo" = ppo ] && trials=20  # a PPO trial takes about 3x a TRPO one
     echo "$(date -u +%FT%TZ) start $algo $env 1M"
-    sb3-trust tune --algo "$algo" --env "$env" --config "$output/base.yml" --n-trials 30 --max-trials 30 \
+    sb3-trust tune --algo "$algo" --env "$env" --config "$output/base.yml" --n-trials $trials --max-trials $trials \
       --n-timesteps 1000000 --objective last --n-eval-episodes 10 \
       --fixed net_arch normalize_observations normalize_rewards \
       --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
