@@ -12,10 +12,10 @@
 #   scripts/bench_mujoco.py's rl_zoo_entry, as the benchmark's rl-zoo entry trains them), 30 (PPO: 20) trials of
 #   1M steps, the benchmark's budget, each scored by its last evaluation (10 episodes), as the benchmark scores a
 #   run. The network (RL Zoo's entry's: SB3's 64-64 where it names none) and the in-model normalization are fixed:
-#   a 1M-step TRPO Walker2d run of the 64-64 network took 153-165 CPU seconds on 2026-12-23 (docs/benchmark.csv),
-#   the 256-256 one 1,660-1,713 on a slower machine the session before. The 300k studies' best-of-5 scores
-#   predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and 1553.8 on its first two benchmark
-#   seeds, RL Zoo's hyperparameters 4456.5 over five).
+#   TRPO Walker2d with RL Zoo's entry (64-64) took 3.6 CPU seconds for 20,480 steps, the 300k study's entry
+#   (256-256) 9.2 (one thread, same process, 2026-12-24); a 1M-step run of the former 153-165 s (docs/benchmark.csv).
+#   The 300k studies' best-of-5 scores predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and
+#   1553.8 on its first two benchmark seeds, RL Zoo's hyperparameters 4456.5 over five).
 # <algo>:<env>:1m-confirm: after the 1M-step study, its base (RL Zoo's point) and its two best sampled trials
 #   (scripts/study_top.py) trained again on 3 more seeds each (1000-1008, apart from the study's 0-29 and the
 #   benchmark's), no pruning, scored by the mean over seeds of the last evaluation: one seed per trial left the
