@@ -299,15 +299,18 @@ def test_save_load_predicts_identically(tmp_path):
 # Budgets and thresholds from calibration runs of this code (2 workers, 10 deterministic evaluation episodes,
 # seeds 0-4); asynchrony makes runs of one seed differ too, so the margins are wide.
 def test_learns_cartpole():
-    # 30k steps, zoo_configs/a3c.yml's CartPole entry (32-step rollouts, RMSprop 1e-3, ent_coef 0.01, GAE 0.95,
-    # normalized advantages, clipping 0.5, 64-64 Tanh trunk). Calibration: 116.8, 193.4, 95.5, 157.5, 91.4 (an
-    # untrained policy's deterministic return is ~9.4) -> threshold 60
+    # 60k steps, zoo_configs/a3c.yml's CartPole entry (32-step rollouts, RMSprop 1e-3, ent_coef 0.01, GAE 0.95,
+    # normalized advantages, clipping 0.5, 64-64 Tanh trunk); an untrained policy's deterministic return is ~9.4.
+    # Calibration, seed 0 eight times with both cores busy (worker scheduling is what differs between them):
+    # 131.6, 130.0, 97.8, 214.6, 124.4, 186.6, 420.5, 250.4 -> threshold 60. At 30k steps, this test's budget
+    # before 2026-12-24 (quiet calibration 91.4-193.4), the same eight ended at 30.1-224.4 and one full-suite run
+    # at 23.3: too close to the threshold when the machine is loaded.
     model = A3C(
         "MlpPolicy", "CartPole-v1", n_workers=2, seed=0, n_steps=32, learning_rate=1e-3, ent_coef=0.01,
         gae_lambda=0.95, max_grad_norm=0.5, normalize_advantage=True,
         policy_kwargs=dict(net_arch=[64, 64], activation_fn=th.nn.Tanh),
     )  # fmt: skip
-    model.learn(30_000)
+    model.learn(60_000)
     mean, _ = evaluate_policy(model, gym.make("CartPole-v1"), n_eval_episodes=10, deterministic=True)
     assert mean >= 60
 
