@@ -69,19 +69,36 @@ HalfCheetah-v5: &locomotion
   gae_lambda: 0.97
   n_critic_updates: 15
 
-# From the locomotion preset; kept by its study (issue 16), docs/studies/trpo-Hopper-v5/: none of 30 trials beat it.
-#   scripts/tune_mujoco.sh trpo:Hopper-v5, i.e. sb3-trust tune --algo trpo --env Hopper-v5 --config
-#   zoo_configs/trpo.yml --n-trials 30 --max-trials 30 --n-timesteps 300000 --n-jobs 2 --output
-#   docs/studies/trpo-Hopper-v5 (task search, TPE, median pruner): 300k steps on one seed per trial (seeds 0-29),
-#   scored by the best of 5 deterministic evaluations of 5 episodes. This entry (trial 0): 3048.7; the next,
-#   trials 9 and 14: 2642.3 and 2446.2. 2026-12-23, commits bf64b3f-e792438.
-# Measured (one seed, short budget; not converged): return 1056.4 +/- 973.4 over 10
-#   deterministic episodes after 100k steps, 58 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo trpo --env Hopper-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
-#   968.6 +/- 27.8.)
+# RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml Hopper-v4, SB3's 64-64 network), kept by
+# the confirmation of the 1M-step study (issue 16), docs/studies/trpo-Hopper-v5-1m-confirm/.
+#   The study: scripts/tune_mujoco.sh trpo:Hopper-v5:1m, i.e. sb3-trust tune --algo trpo --env Hopper-v5 --config
+#   docs/studies/trpo-Hopper-v5-1m/base.yml --n-trials 30 --max-trials 30 --n-timesteps 1000000 --objective last
+#   --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1 --output
+#   docs/studies/trpo-Hopper-v5-1m, two such workers (task search, TPE, median pruner): 1M steps on one seed per
+#   trial (seeds 0-29), scored by the last of 5 deterministic evaluations of 10 episodes. This entry (trial 0):
+#   2623.3 (3644.3 at 600k); above it trials 25 and 26 (gSDE, gamma 0.997): 3309.4 and 2842.1. 17 trials
+#   complete, 13 pruned. 2026-12-23/24, 23:44-00:58, commits a3b4341-04b9dcc.
+#   The confirmation, scripts/tune_mujoco.sh trpo:Hopper-v5:1m-confirm (3 more seeds each, 1000-1008, unpruned,
+#   the mean of the last evaluations; 2026-12-24, 00:58-01:16): this entry 2935.0, trial 25's point 2402.6,
+#   trial 26's 1406.5.
+# It replaces the locomotion preset's entry, which the 300k-step study (docs/studies/trpo-Hopper-v5/) had kept
+# (3048.7 at 300k, scored by the best of 5 evaluations) and which never ran at 1M steps.
 Hopper-v5:
-  <<: *locomotion
+  normalize: true
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-3
+  n_steps: 1024
+  batch_size: 128
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_critic_updates: 20
+  cg_max_steps: 25
+  cg_damping: 0.1
+  target_kl: 0.01
+  sub_sampling_factor: 1
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 # RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml Walker2d-v4, SB3's 64-64 network), kept
 # by the 1M-step study (issue 16), docs/studies/trpo-Walker2d-v5-1m/: none of its 30 trials beat them.
