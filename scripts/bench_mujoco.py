@@ -1296,8 +1296,13 @@ def method_lines(args: argparse.Namespace) -> list[str]:
         f"base + n_trials * n_seeds + n_envs + 10,000 <= {SEED_FLOOR:,}. Rule: studies for the entries keep their "
         f"seeds below {SEED_FLOOR - 10_000:,}; benchmark seeds are {SEED_FLOOR:,} and up (the script refuses lower "
         "ones).",
-        "- **Runs**: each a fresh process, `torch.set_num_threads(1)` and one BLAS thread, one run at a time on this "
-        "shared 2-core machine (at `nice 10`), in the order algorithm, seed, env, entry.",
+        "- **Runs**: each a fresh process, `torch.set_num_threads(1)` and one BLAS thread, in the order algorithm, "
+        "seed, env, entry, on a shared 2-core machine: several benchmark processes can share the CSV (each claims "
+        "a run before it starts it), and other work may run beside them; the load column gives the load at each "
+        "evaluation, the machine column the machine's speed when the run started.",
+        "- **Superseded rows**: runs of an entry since replaced, and reference runs made with older training code, "
+        "are moved to `benchmark_superseded.csv` beside the CSV (the report does not read it): the CSV holds one "
+        "configuration per entry, each seed's run once.",
         f"- **Evaluation**: {args.eval_episodes} deterministic episodes (SB3's `evaluate_policy` through "
         "`sb3_trust.training.evaluate`) on a separate env, at step 0, at the first rollout start at or after every "
         f"multiple of {args.eval_freq:,} steps (the policy has then trained on every step counted) and after "
