@@ -35,6 +35,8 @@ if [ ${#studies[@]} -eq 0 ]; then
   done
   studies+=(ppo:FetchReach-v4)
 fi
+# what a 1M-step study and its confirmation share: the benchmark's budget and scoring, RL Zoo's network and normalization
+at_1m=(--n-timesteps 1000000 --objective last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards)
 for study in "${studies[@]}"; do
   algo=${study%%:*} rest=${study#*:}
   env=${rest%%:*} kind=${rest#"$env"}
@@ -46,8 +48,7 @@ for study in "${studies[@]}"; do
     while read -r point; do [ -n "$point" ] && enqueue+=(--enqueue "$point"); done <<< "$points"
     echo "$(date -u +%FT%TZ) start $algo $env 1M confirmation"
     sb3-trust tune --algo "$algo" --env "$env" --config "$study_dir/base.yml" --n-trials 3 --max-trials 3 \
-      --n-timesteps 1000000 --objective last --n-eval-episodes 10 --n-seeds 3 --seed 1000 --pruner none \
-      --fixed net_arch normalize_observations normalize_rewards ${enqueue[@]+"${enqueue[@]}"} \
+      "${at_1m[@]}" --n-seeds 3 --seed 1000 --pruner none ${enqueue[@]+"${enqueue[@]}"} \
       --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
     status=$?
     echo "$(date -u +%FT%TZ) end $algo $env 1M confirmation (exit $status)"
@@ -66,9 +67,7 @@ print(yaml.safe_dump({'$env': entry}, sort_keys=False), end='')" > "$output/base
     [ "$algo" = ppo ] && trials=20  # a PPO trial takes about 3x a TRPO one
     echo "$(date -u +%FT%TZ) start $algo $env 1M"
     sb3-trust tune --algo "$algo" --env "$env" --config "$output/base.yml" --n-trials $trials --max-trials $trials \
-      --n-timesteps 1000000 --objective last --n-eval-episodes 10 \
-      --fixed net_arch normalize_observations normalize_rewards \
-      --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
+      "${at_1m[@]}" --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
     status=$?
     echo "$(date -u +%FT%TZ) end $algo $env 1M (exit $status)"
     continue
