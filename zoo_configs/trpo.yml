@@ -53,21 +53,36 @@ Pendulum-v1:
   sde_sample_freq: 4
 
 # === MuJoCo locomotion ===
-# From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
-# normalization.
-# Measured (one seed, short budget; not converged): return 2165.4 +/- 96.5 over 10
-#   deterministic episodes after 100k steps, 47 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo trpo --env HalfCheetah-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
-#   -101.8 +/- 1.9.)
-HalfCheetah-v5: &locomotion
+# The 1M-step study's trial 16 (issue 16), chosen by its confirmation, docs/studies/trpo-HalfCheetah-v5-1m-confirm/:
+# from RL Zoo's tuned hyperparameters (hyperparams/trpo.yml HalfCheetah-v4, SB3's 64-64 network), ReLU, rollouts of
+# 2 x 64 steps, one minibatch of 128 for 14 critic epochs, gamma 0.9986, a KL bound of 0.005.
+#   The study: scripts/tune_mujoco.sh trpo:HalfCheetah-v5:1m, i.e. sb3-trust tune --algo trpo --env HalfCheetah-v5
+#   --config docs/studies/trpo-HalfCheetah-v5-1m/base.yml --n-trials 30 --max-trials 30 --n-timesteps 1000000
+#   --objective last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1
+#   --output docs/studies/trpo-HalfCheetah-v5-1m, two such workers (task search, TPE, median pruner): 1M steps on
+#   one seed per trial (seeds 0-31), scored by the last of 5 deterministic evaluations of 10 episodes. Trials 15
+#   and 16: 4850.3 and 4552.1; RL Zoo's point (trial 0): 3466.4. 16 trials complete, 14 pruned, 2 cut short by the
+#   end of a session (retried). 2026-12-24, 01:21-01:48 and 02:03-02:09, commits 25d0310-097de35.
+#   The confirmation, scripts/tune_mujoco.sh trpo:HalfCheetah-v5:1m-confirm (3 more seeds each, 1000-1008,
+#   unpruned, the mean of the last evaluations; 2026-12-24, 02:09-02:19): this entry 4036.5 (4914.0, 4350.5,
+#   2845.0), trial 15's point 3937.4 (1778.9, 5061.8, 4971.5), RL Zoo's 3733.0 (4685.1, 1416.9, 5096.9).
+# It replaces the locomotion preset's entry, which never ran at 1M steps.
+HalfCheetah-v5:
   normalize: true
+  n_envs: 2
   n_timesteps: !!float 1e6
   policy: MlpPolicy
-  learning_rate: !!float 1e-4
-  gamma: 0.995
-  gae_lambda: 0.97
-  n_critic_updates: 15
+  learning_rate: 0.0004646160759056585
+  n_steps: 64
+  batch_size: 128
+  gamma: 0.998573860030369
+  gae_lambda: 0.9233692149154568
+  n_critic_updates: 14
+  cg_max_steps: 25
+  cg_damping: 0.17134153712839736
+  target_kl: 0.00502098751698387
+  sub_sampling_factor: 1
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.ReLU)"
 
 # RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml Hopper-v4, SB3's 64-64 network), kept by
 # the confirmation of the 1M-step study (issue 16), docs/studies/trpo-Hopper-v5-1m-confirm/.
@@ -131,14 +146,21 @@ Walker2d-v5:
   sub_sampling_factor: 1
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-# From the locomotion preset.
+# From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
+# normalization.
 # Measured (one seed, short budget; not converged): return 3.3 +/- 12.4 over 10
 #   deterministic episodes after 100k steps, 82 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Ant-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 #   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
 #   154.9 +/- 181.1.)
-Ant-v5:
-  <<: *locomotion
+Ant-v5: &locomotion
+  normalize: true
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-4
+  gamma: 0.995
+  gae_lambda: 0.97
+  n_critic_updates: 15
 
 # From the locomotion preset, with RL Zoo's longer budget for Humanoid.
 # Measured (one seed, short budget; not converged): return 351.4 +/- 32.9 over 10
