@@ -20,7 +20,12 @@
 #   (scripts/study_top.py) trained again on 3 more seeds each (1000-1008, apart from the study's 0-29 and the
 #   benchmark's), no pruning, scored by the mean over seeds of the last evaluation: one seed per trial left the
 #   study's ranking to its seeds' luck (TRPO Walker2d: 4538.9, 4520.1, 4414.1 for the first three). The best
-#   mean is the entry the benchmark tests.
+#   mean was the entry the benchmark tests (TRPO Walker2d, Hopper, HalfCheetah).
+# <algo>:<env>:1m-paired: its successor (from TRPO HalfCheetah's, whose confirmed point, 4036.5 against RL Zoo's
+#   3733.0 on three seeds each, lost to RL Zoo's on the benchmark's first four seeds): the base and the same two
+#   points, each on the same 5 seeds (2000-2004, `sb3-trust tune --same-seeds`), so that they differ by their
+#   hyperparameters alone. scripts/confirm_verdict.py gives the entry: a sampled point replaces RL Zoo's only if
+#   the 95% bootstrap interval of its paired differences lies above 0.
 #
 #   nohup scripts/tune_mujoco.sh > tune_mujoco.log 2>&1 &      # the 1M-step studies and confirmations, in order
 #   scripts/tune_mujoco.sh trpo:Hopper-v5 ppo:Hopper-v5:1m      # some
@@ -31,7 +36,7 @@ studies=("$@")
 if [ ${#studies[@]} -eq 0 ]; then
   studies=()
   for algo in trpo ppo; do
-    for env in Walker2d-v5 Hopper-v5 HalfCheetah-v5 Ant-v5; do studies+=("$algo:$env:1m" "$algo:$env:1m-confirm"); done
+    for env in Walker2d-v5 Hopper-v5 HalfCheetah-v5 Ant-v5; do studies+=("$algo:$env:1m" "$algo:$env:1m-paired"); done
   done
   studies+=(ppo:FetchReach-v4)
 fi
@@ -41,17 +46,19 @@ for study in "${studies[@]}"; do
   algo=${study%%:*} rest=${study#*:}
   env=${rest%%:*} kind=${rest#"$env"}
   output="docs/studies/$algo-$env"
-  if [ "$kind" = ":1m-confirm" ]; then
-    study_dir="$output-1m" output="$output-1m-confirm"
+  if [ "$kind" = ":1m-confirm" ] || [ "$kind" = ":1m-paired" ]; then
+    study_dir="$output-1m" output="$output-1m-${kind#:1m-}"
+    if [ "$kind" = ":1m-confirm" ]; then seeds=(--n-seeds 3 --seed 1000); else seeds=(--n-seeds 5 --seed 2000 --same-seeds); fi
     points=$(python scripts/study_top.py "$study_dir" --top 2) || exit 1
     enqueue=()
     while read -r point; do [ -n "$point" ] && enqueue+=(--enqueue "$point"); done <<< "$points"
-    echo "$(date -u +%FT%TZ) start $algo $env 1M confirmation"
+    echo "$(date -u +%FT%TZ) start $algo $env 1M ${kind#:1m-}"
     sb3-trust tune --algo "$algo" --env "$env" --config "$study_dir/base.yml" --n-trials 3 --max-trials 3 \
-      "${at_1m[@]}" --n-seeds 3 --seed 1000 --pruner none ${enqueue[@]+"${enqueue[@]}"} \
+      "${at_1m[@]}" "${seeds[@]}" --pruner none ${enqueue[@]+"${enqueue[@]}"} \
       --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
     status=$?
-    echo "$(date -u +%FT%TZ) end $algo $env 1M confirmation (exit $status)"
+    echo "$(date -u +%FT%TZ) end $algo $env 1M ${kind#:1m-} (exit $status)"
+    [ "$kind" = ":1m-paired" ] && python scripts/confirm_verdict.py "$output"
     continue
   fi
   if [ "$kind" = ":1m" ]; then

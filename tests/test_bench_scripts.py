@@ -13,6 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 
 from _docs import MarkerError, require_markers, write_between_markers
 from bench_mujoco import EntrySummary, RunRecord, ZeroActions, _difference, evaluation_steps
+from confirm_verdict import verdict_lines
 from study_top import top_points
 
 
@@ -103,6 +104,33 @@ def test_study_top_points_are_the_best_complete_sampled_trials(tmp_path: Path):
         "n_steps=4096,gamma=0.996,sde_sample_freq=64,use_sde=True",
     ]
     assert top_points(path, 5) == top_points(path, 2)  # only two sampled trials completed
+
+
+def _confirmation(*finals: list[float], seeds: list[list[int]] | None = None) -> list[dict[str, object]]:
+    same = [[1000, 1001, 1002]] * len(finals)
+    return [
+        {"number": number, "base": number == 0, "seeds": (seeds or same)[number], "finals": values}
+        for number, values in enumerate(finals)
+    ]
+
+
+def test_confirm_verdict_keeps_the_base_unless_a_paired_interval_lies_above_0():
+    """Trial 1 beats the base on every seed (+100, +200, +300: each resample's mean is at least +100): it is the
+    entry. Trial 2 has the higher mean (+700) but loses one seed (-100, +200, +2000: a resample of three -100s
+    has mean -100), so its interval contains 0 and it is passed over even though its mean is the highest."""
+    trials = _confirmation([1000.0, 2000.0, 3000.0], [1100.0, 2200.0, 3300.0], [900.0, 2200.0, 5000.0])
+    lines, chosen = verdict_lines(trials)
+    assert chosen == 1
+    assert "1 | 2200.0 | +200.0 | [+100.0, +300.0]" in lines
+    assert lines[-1] == "entry: trial 1"
+    # no point clears the base: the base is the entry
+    lines, chosen = verdict_lines(_confirmation([1000.0, 2000.0, 3000.0], [900.0, 2200.0, 5000.0]))
+    assert (chosen, lines[-1]) == (0, "entry: trial 0 (the base: no sampled point's interval lies above 0)")
+    # trials of different seeds (confirmations before --same-seeds): unpaired, no verdict
+    seeds = [[1000, 1001, 1002], [1003, 1004, 1005]]
+    lines, chosen = verdict_lines(_confirmation([1000.0, 2000.0, 3000.0], [1100.0, 2200.0, 3300.0], seeds=seeds))
+    assert chosen is None
+    assert "1 | 2200.0 | +200.0 | n/a" in lines
 
 
 def _summary(entry: str, config: str, finals: list[float]) -> EntrySummary:

@@ -129,6 +129,24 @@ def test_spaces_widen_to_the_base_and_skip_minibatches_larger_than_a_rollout():
 def test_trial_seeds_come_from_the_trial_number():
     assert trial_seeds(0, n_seeds=3) == [0, 1, 2]
     assert trial_seeds(2, n_seeds=3, seed=100) == [106, 107, 108]
+    assert trial_seeds(2, n_seeds=3, seed=100, same=True) == [100, 101, 102]  # --same-seeds: every trial's
+
+
+def test_same_seeds_trains_every_trial_on_the_same_seeds_and_a_study_keeps_the_choice(tmp_path, capsys):
+    """With --same-seeds --n-seeds 2 --seed 7 trials 0, 1 and 2 all train seeds 7 and 8 (without it trial 2 would
+    train 11 and 12); resuming without the flag is refused in one line, nothing run."""
+    folder = tmp_path / "study"
+    command = [*CARTPOLE, "--n-trials", "3", "--n-seeds", "2", "--seed", "7", "--output", str(folder)]
+    assert main([*command, "--same-seeds"]) == 0
+    trials = load(folder, "ppo-CartPole-v1-default-task").get_trials()
+    assert [trial.user_attrs["seeds"] for trial in trials] == [[7, 8], [7, 8], [7, 8]]
+    assert "--same-seeds" in (folder / "best.yml").read_text()  # the recorded command reproduces the study
+    capsys.readouterr()
+    assert main(command) == 2
+    err = capsys.readouterr().err.strip()
+    assert "was made with same_seeds=True, not False" in err
+    assert "\n" not in err
+    assert len(load(folder, "ppo-CartPole-v1-default-task").get_trials()) == 3
 
 
 # --- a CartPole study through the command line: N trials, the preset first, resume, best.yml --------------

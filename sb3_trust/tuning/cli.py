@@ -164,6 +164,12 @@ def add_tune_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=seed, default=0, metavar="S", help="base of trial and sampler seeds")
     parser.add_argument(
+        "--same-seeds",
+        action="store_true",
+        help="every trial trains seeds S..S+K-1, the same ones (paired comparisons of enqueued points; default: "
+        "trial k trains S+k*K..S+k*K+K-1)",
+    )
+    parser.add_argument(
         "--heartbeat-interval",
         type=positive_int,
         default=60,
@@ -223,6 +229,7 @@ def settings_from_args(args: argparse.Namespace, *, command: str = "") -> TuneSe
         enqueue=tuple(args.enqueue),
         reference_returns=tuple(args.reference_return),
         seed=args.seed,
+        same_seeds=args.same_seeds,
         heartbeat_interval=args.heartbeat_interval,
         device=args.device,
         progress_bar=not args.no_progress_bar,
@@ -257,6 +264,8 @@ def canonical_command(args: argparse.Namespace) -> str:
         ("--seed", args.seed),
     ):
         words += [flag, str(value)]
+    if args.same_seeds:
+        words += ["--same-seeds"]
     if args.fixed:
         words += ["--fixed", *args.fixed]
     for item in args.enqueue:

@@ -36,7 +36,6 @@ from sb3_trust.training import EVAL_SEED_OFFSET, build_model, evaluate, make_env
 from sb3_trust.tuning.spaces import SearchSpace
 
 OBJECTIVES = ("best", "last")  # a trial's value: the best of its evaluations, or the last
-# seeds of a trial: seed + number * n_seeds + k, so that no two trials share one
 RETRIED_TRIAL_KEY = "failed_trial"  # set by Optuna's retry callback on a retried trial: the original number
 BASE_KEY = "base"  # user attribute of the enqueued base trial (trial 0): it trains the base's hyperparameters
 
@@ -62,6 +61,8 @@ class Objective:
     objective: str = "best"
     """The trial's value: ``best`` (the best per-evaluation mean) or ``last`` (the last one)."""
     seed: int = 0
+    same_seeds: bool = False
+    """Every trial trains seeds ``seed .. seed + n_seeds - 1`` (paired comparisons), not seeds of its own."""
     device: str = "auto"
     normalization: Mapping[str, tuple[float, float]] | None = None
     """Per env id, the returns mapped to 0 and 1 (random policy, reference); needed with several env ids."""
@@ -75,7 +76,7 @@ class Objective:
             hyperparameters = {}
             self.space.record(trial, self.space.base_values())
         number = _original_number(trial)
-        seeds = trial_seeds(number, n_seeds=self.n_seeds, seed=self.seed)
+        seeds = trial_seeds(number, n_seeds=self.n_seeds, seed=self.seed, same=self.same_seeds)
         trial.set_user_attr("seeds", seeds)
         try:
             return self.train_and_evaluate(trial, hyperparameters, seeds)
@@ -161,10 +162,13 @@ def _original_number(trial: optuna.Trial) -> int:
     return int(frozen.system_attrs.get(RETRIED_TRIAL_KEY, trial.number)) if frozen is not None else trial.number
 
 
-def trial_seeds(number: int, *, n_seeds: int, seed: int = 0) -> list[int]:
+def trial_seeds(number: int, *, n_seeds: int, seed: int = 0, same: bool = False) -> list[int]:
     """The seeds of trial ``number``: ``seed + number * n_seeds + k`` for ``k < n_seeds`` (no two trials share
-    one, and rerunning a trial number reruns it exactly), modulo 2**32, the range SB3's seeding accepts."""
-    return [(seed + number * n_seeds + k) % 2**32 for k in range(n_seeds)]
+    one, and rerunning a trial number reruns it exactly), or with ``same`` ``seed + k`` for every trial (trials
+    then differ only by their hyperparameters: paired comparisons of a few points); modulo 2**32, the range
+    SB3's seeding accepts."""
+    first = seed if same else seed + number * n_seeds
+    return [(first + k) % 2**32 for k in range(n_seeds)]
 
 
 def evaluation_timestep(index: int, n_timesteps: int, n_evaluations: int) -> int:

@@ -67,7 +67,7 @@ except ImportError:  # pragma: no cover - Optuna < 4.9
 JOURNAL_FILE = "study.journal"
 HEARTBEAT_KEY = "heartbeat"
 # what a study made before an objective setting existed was made with (it records none)
-RECORDED_BEFORE = {"objective": "best"}
+RECORDED_BEFORE = {"objective": "best", "same_seeds": False}
 # a trial whose heartbeat is older than this many intervals is taken for dead
 GRACE_INTERVALS = 3
 # a killed worker's trial is retried at most this many times (then it stays failed)

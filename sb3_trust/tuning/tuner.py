@@ -97,6 +97,9 @@ class TuneSettings:
     :param reference_returns: ``ENV_ID=RETURN`` items: the return that scores 1 when several envs are tuned
         (default: the env's ``reward_threshold``); a random policy scores 0
     :param seed: base of the trial seeds (trial ``k`` trains seeds ``seed + k * n_seeds + i``) and of the samplers'
+        random numbers
+    :param same_seeds: every trial trains seeds ``seed + i`` (``i < n_seeds``), the same ones, so that trials
+        differ only by their hyperparameters (paired comparisons of enqueued points); a study keeps its choice
     :param heartbeat_interval: seconds between a running trial's heartbeats; a trial silent for three intervals is
         failed and retried with the same parameters and seeds
     :param device: the torch device of the trials (``cpu``, ``cuda``, ``auto``)
@@ -130,6 +133,7 @@ class TuneSettings:
     enqueue: tuple[str, ...] = ()
     reference_returns: tuple[str, ...] = ()
     seed: int = 0
+    same_seeds: bool = False
     heartbeat_interval: int = 60
     device: str = "auto"
     progress_bar: bool = True
@@ -213,6 +217,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
             n_eval_episodes=settings.n_eval_episodes,
             objective=settings.objective,
             seed=settings.seed,
+            same_seeds=settings.same_seeds,
             device=settings.device,
         ),
         sampler=settings.sampler,
@@ -231,6 +236,7 @@ def tune(settings: TuneSettings, *, console: Console | None = None) -> TuneResul
         "n_evaluations": settings.n_evaluations,
         "n_eval_episodes": settings.n_eval_episodes,
         "objective": settings.objective,
+        "same_seeds": settings.same_seeds,
     }
     try:
         study, created = create_or_load(

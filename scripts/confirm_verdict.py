@@ -1,0 +1,106 @@
+"""Which point of a MuJoCo confirmation study becomes the shipped entry.
+
+A confirmation (``scripts/tune_mujoco.sh <algo>:<env>:1m-confirm``) trains its base, RL Zoo's hyperparameters
+(trial 0), and the 1M-step study's best sampled points on the same seeds (``sb3-trust tune --same-seeds``). This
+reads its ``trials.csv`` and prints, per sampled point, the mean of its per-seed final returns, and the mean of
+its paired differences from the base with their 95% percentile bootstrap interval. The rule, fixed before the
+paired confirmations ran: a sampled point replaces the base only if that interval lies above 0 (the best mean
+among such points); otherwise the entry is the base. A confirmation whose trials trained different seeds (before
+``--same-seeds``) is not paired: its differences are printed unpaired and no verdict is given.
+
+    python scripts/confirm_verdict.py docs/studies/trpo-Ant-v5-1m-confirm
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_learning import bootstrap_interval
+
+RESAMPLES = 10_000
+
+
+def read_trials(trials_csv: Path) -> list[dict[str, object]]:
+    """Complete trials of ``trials_csv``: number, whether it is the base, seeds, and per-seed final returns (one
+    env: the first env id's)."""
+    with trials_csv.open(newline="", encoding="utf-8") as file:
+        rows = [row for row in csv.DictReader(file) if row["state"] == "COMPLETE"]
+    if rows and "user_attrs_final_returns" not in rows[0]:
+        raise ValueError(f"{trials_csv}: its trials record no per-seed final returns (made before final_returns)")
+    trials = []
+    for row in rows:
+        finals = json.loads(row["user_attrs_final_returns"])
+        trials.append(
+            {
+                "number": int(row["number"]),
+                "base": row.get("user_attrs_base", "") == "True",
+                "seeds": json.loads(row["user_attrs_seeds"]),
+                "finals": [float(value) for value in next(iter(finals.values()))],
+            }
+        )
+    return trials
+
+
+def verdict_lines(trials: list[dict[str, object]]) -> tuple[list[str], int | None]:
+    """The table's lines and the chosen trial's number (``None``: not paired, or no base)."""
+    base = next((trial for trial in trials if trial["base"]), None)
+    if base is None:
+        return ["no complete base trial (trial 0) yet"], None
+    base_finals: list[float] = base["finals"]  # type: ignore[assignment]
+    paired = all(trial["seeds"] == base["seeds"] for trial in trials)
+    lines = [
+        f"base (trial {base['number']}): mean {sum(base_finals) / len(base_finals):.1f} over seeds {base['seeds']}",
+        "trial | mean | minus base, mean | 95% bootstrap interval" + (" (paired)" if paired else " (UNPAIRED)"),
+    ]
+    chosen, chosen_mean = base["number"], None
+    for trial in trials:
+        if trial is base:
+            continue
+        finals: list[float] = trial["finals"]  # type: ignore[assignment]
+        mean = sum(finals) / len(finals)
+        if paired:
+            differences = [a - b for a, b in zip(finals, base_finals, strict=True)]
+            low, high = bootstrap_interval(differences, RESAMPLES)
+            gap = sum(differences) / len(differences)
+            if low > 0 and (chosen_mean is None or mean > chosen_mean):
+                chosen, chosen_mean = trial["number"], mean
+            lines.append(f"{trial['number']} | {mean:.1f} | {gap:+.1f} | [{low:+.1f}, {high:+.1f}]")
+        else:
+            lines.append(f"{trial['number']} | {mean:.1f} | {mean - sum(base_finals) / len(base_finals):+.1f} | n/a")
+    if not paired:
+        lines.append("the trials trained different seeds: no paired verdict")
+        return lines, None
+    lines.append(
+        f"entry: trial {chosen}"
+        + (" (the base: no sampled point's interval lies above 0)" if chosen == base["number"] else "")
+    )
+    return lines, int(chosen)  # type: ignore[call-overload]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("study", type=Path, help="the confirmation's output folder (holding trials.csv)")
+    args = parser.parse_args(argv)
+    path = args.study / "trials.csv"
+    if not path.is_file():
+        print(
+            f"confirm_verdict.py: {path} does not exist (sb3-trust tune writes it when a study ends)", file=sys.stderr
+        )
+        return 2
+    try:
+        trials = read_trials(path)
+    except ValueError as error:
+        print(f"confirm_verdict.py: {error}", file=sys.stderr)
+        return 2
+    lines, _ = verdict_lines(trials)
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
