@@ -268,3 +268,149 @@ f8e1e36f9e81:
     non_finite: raise
     stats_window_size: 100
     policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]))
+5bc838bfe583:
+  algo: ppo
+  env: Hopper-v5
+  entry: rl-zoo
+  source: rl_zoo3 2.9.2 hyperparams/ppo.yml Hopper-v4
+  entry_as_given:
+    normalize: true
+    n_envs: 1
+    policy: MlpPolicy
+    n_timesteps: 1000000.0
+    batch_size: 32
+    n_steps: 512
+    gamma: 0.999
+    learning_rate: 9.80828e-05
+    ent_coef: 0.00229519
+    clip_range: 0.2
+    n_epochs: 5
+    gae_lambda: 0.99
+    max_grad_norm: 0.7
+    vf_coef: 0.835671
+    policy_kwargs: dict( log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU, net_arch=dict(pi=[256, 256], vf=[256, 256])
+      )
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 1
+    policy: MlpPolicy
+    learning_rate: 9.80828e-05
+    n_steps: 512
+    batch_size: 32
+    n_epochs: 5
+    gamma: 0.999
+    gae_lambda: 0.99
+    clip_range: 0.2
+    clip_range_vf: null
+    normalize_advantage: minibatch
+    ent_coef: 0.00229519
+    vf_coef: 0.835671
+    max_grad_norm: 0.7
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU,
+      net_arch=dict(pi=[256, 256], vf=[256, 256]))
+70b668130c68:
+  algo: ppo
+  env: HalfCheetah-v5
+  entry: rl-zoo
+  source: rl_zoo3 2.9.2 hyperparams/ppo.yml HalfCheetah-v4
+  entry_as_given:
+    normalize: true
+    n_envs: 1
+    policy: MlpPolicy
+    n_timesteps: 1000000.0
+    batch_size: 64
+    n_steps: 512
+    gamma: 0.98
+    learning_rate: 2.0633e-05
+    ent_coef: 0.000401762
+    clip_range: 0.1
+    n_epochs: 20
+    gae_lambda: 0.92
+    max_grad_norm: 0.8
+    vf_coef: 0.58096
+    policy_kwargs: dict( log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU, net_arch=dict(pi=[256, 256], vf=[256, 256])
+      )
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 1
+    policy: MlpPolicy
+    learning_rate: 2.0633e-05
+    n_steps: 512
+    batch_size: 64
+    n_epochs: 20
+    gamma: 0.98
+    gae_lambda: 0.92
+    clip_range: 0.1
+    clip_range_vf: null
+    normalize_advantage: minibatch
+    ent_coef: 0.000401762
+    vf_coef: 0.58096
+    max_grad_norm: 0.8
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU,
+      net_arch=dict(pi=[256, 256], vf=[256, 256]))
+9a093fbd9559:
+  algo: trpo
+  env: HalfCheetah-v5
+  entry: sb3-trust
+  source: zoo_configs/trpo.yml HalfCheetah-v5
+  entry_as_given:
+    normalize: true
+    n_envs: 2
+    n_timesteps: 1000000.0
+    policy: MlpPolicy
+    learning_rate: 0.0004646160759056585
+    n_steps: 64
+    batch_size: 128
+    gamma: 0.998573860030369
+    gae_lambda: 0.9233692149154568
+    n_critic_updates: 14
+    cg_max_steps: 25
+    cg_damping: 0.17134153712839736
+    target_kl: 0.00502098751698387
+    sub_sampling_factor: 1
+    policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.ReLU)
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 2
+    policy: MlpPolicy
+    learning_rate: 0.0004646160759056585
+    n_steps: 64
+    batch_size: 128
+    gamma: 0.998573860030369
+    cg_max_steps: 25
+    cg_damping: 0.17134153712839736
+    line_search_shrinking_factor: 0.8
+    line_search_max_iter: 10
+    n_critic_updates: 14
+    gae_lambda: 0.9233692149154568
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    normalize_advantage: true
+    target_kl: 0.00502098751698387
+    sub_sampling_factor: 1
+    ent_coef: 0.0
+    kl_action_reduction: mean
+    fisher_vector_product: analytic
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.ReLU)
