@@ -1,7 +1,8 @@
 """Run configs, and RL Zoo's hyperparameter YAML in and out, without ``eval``.
 
 A zoo file maps environment ids (and ``default``) to entries; an entry holds ``n_timesteps``, ``n_envs``,
-``policy``, ``normalize``, ``env_wrapper``, ``policy_kwargs`` and the algorithm's constructor arguments, e.g.::
+``policy``, ``normalize``, ``env_wrapper``, ``env_kwargs``, ``policy_kwargs`` and the algorithm's constructor arguments,
+e.g.::
 
     default: &default
       n_timesteps: !!float 1e6
@@ -42,7 +43,7 @@ from sb3_trust.common.messages import first_line
 SCHEDULE_PREFIX = "lin_"
 DEFAULT_ENTRY = "default"
 # entry keys that are not constructor arguments (RL Zoo's names)
-META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_wrapper", "policy_kwargs")
+META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_wrapper", "env_kwargs", "policy_kwargs")
 # constructor arguments set by the command line or the run itself, never by a config entry
 NOT_HYPERPARAMETERS = frozenset(
     {"self", "policy", "env", "seed", "verbose", "tensorboard_log", "device", "_init_setup_model"}
@@ -106,6 +107,9 @@ class RunConfig:
     """The algorithm's constructor arguments (every one, resolved), ``policy_kwargs`` included."""
     env_wrappers: tuple[WrapperSpec, ...] = ()
     """Gymnasium wrappers applied to each environment, innermost first."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments of ``gym.make`` for every environment, training's and evaluation's (RL Zoo's
+    ``env_kwargs``), e.g. ``{"include_cfrc_ext_in_observation": False}`` for MuJoCo's Ant-v5."""
     seed: int | None = None
     """Seed of the environments and of the algorithm's random generators."""
     vec_env: str = "dummy"
@@ -120,16 +124,19 @@ class ZooEntry:
     n_envs: int | None = None
     policy: str | None = None
     env_wrappers: tuple[WrapperSpec, ...] | None = None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
     policy_kwargs: dict[str, Any] = field(default_factory=dict)
     hyperparameters: dict[str, Any] = field(default_factory=dict)
 
     def over(self, lower: ZooEntry) -> ZooEntry:
-        """This entry on top of ``lower``: its values win, ``policy_kwargs`` are merged key by key."""
+        """This entry on top of ``lower``: its values win, ``env_kwargs`` and ``policy_kwargs`` are merged key by
+        key."""
         return ZooEntry(
             n_timesteps=_first(self.n_timesteps, lower.n_timesteps),
             n_envs=_first(self.n_envs, lower.n_envs),
             policy=_first(self.policy, lower.policy),
             env_wrappers=_first(self.env_wrappers, lower.env_wrappers),
+            env_kwargs={**lower.env_kwargs, **self.env_kwargs},
             policy_kwargs={**lower.policy_kwargs, **self.policy_kwargs},
             hyperparameters={**lower.hyperparameters, **self.hyperparameters},
         )
@@ -218,6 +225,7 @@ def parse_entry(raw: Mapping[str, Any], *, algo_class: type, source: str) -> Zoo
             n_envs=_optional_count("n_envs", raw.get("n_envs")),
             policy=policy,
             env_wrappers=None if raw.get("env_wrapper") is None else parse_env_wrappers(raw["env_wrapper"]),
+            env_kwargs=parse_env_kwargs(raw.get("env_kwargs")),
             policy_kwargs=policy_kwargs,
             hyperparameters=hyperparameters,
         )
@@ -382,6 +390,34 @@ def parse_policy_kwargs(value: Any) -> dict[str, Any]:
     except ValueError as error:
         raise ValueError(f"policy_kwargs: {error}") from error
     return kwargs
+
+
+def parse_env_kwargs(value: Any) -> dict[str, Any]:
+    """RL Zoo's ``env_kwargs``: a mapping of ``gym.make`` keyword arguments to plain values (numbers, strings,
+    booleans, null, lists and mappings of them), or the same as a ``"dict(...)"`` string.
+
+    :raises ValueError: for anything else (a class, a name that is not an identifier)
+    """
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        value = parse_python_literal(value, what="env_kwargs")
+    if not isinstance(value, Mapping) or not all(isinstance(key, str) and key.isidentifier() for key in value):
+        raise ValueError(f"env_kwargs must map argument names to values (or be a 'dict(...)' string), got {value!r}")
+
+    def plain(item: Any) -> bool:
+        if isinstance(item, list | tuple):
+            return all(plain(inner) for inner in item)
+        if isinstance(item, Mapping):
+            return all(isinstance(key, str) and plain(inner) for key, inner in item.items())
+        return item is None or isinstance(item, bool | int | float | str)
+
+    for key, item in value.items():
+        if not plain(item):
+            raise ValueError(
+                f"env_kwargs {key}: {item!r} is not a plain value (number, string, boolean, list, mapping)"
+            )
+    return dict(value)
 
 
 def parse_normalize(value: Any) -> dict[str, Any]:
@@ -595,6 +631,8 @@ def to_zoo_entry(run: RunConfig) -> dict[str, Any]:
     entry: dict[str, Any] = {"n_timesteps": run.n_timesteps, "n_envs": run.n_envs, "policy": run.policy}
     if run.env_wrappers:
         entry["env_wrapper"] = [path if not kwargs else {path: kwargs} for path, kwargs in run.env_wrappers]
+    if run.env_kwargs:
+        entry["env_kwargs"] = {key: _plain(f"env_kwargs {key}", value) for key, value in run.env_kwargs.items()}
     for key, value in run.hyperparameters.items():
         if key == "policy_kwargs":
             entry[key] = format_python_literal(value or {})

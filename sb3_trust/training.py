@@ -75,6 +75,7 @@ from sb3_trust.config import (
     hyperparameter_names,
     load_zoo_file,
     parse_entry,
+    parse_env_kwargs,
     parse_env_wrappers,
     select_entry,
     to_zoo_entry,
@@ -114,18 +115,26 @@ def check_env_id(env_id: str) -> None:
     raise BadInput(f"unknown environment id {env_id!r}{hint}")
 
 
-def open_env(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> gym.Env:
-    """One environment, as the run will make it (``gym.make`` then the wrappers), made in this process first,
-    so that failures are reported here and not from a subprocess environment's worker.
+def open_env(
+    env_id: str, wrappers: tuple[WrapperSpec, ...] = (), env_kwargs: Mapping[str, Any] | None = None
+) -> gym.Env:
+    """One environment, as the run will make it (``gym.make(env_id, **env_kwargs)`` then the wrappers), made in
+    this process first, so that failures are reported here and not from a subprocess environment's worker.
 
-    :raises BadInput: if ``env_id`` is not registered or cannot be made here (a missing dependency), or a
-        wrapper rejects it
+    :raises BadInput: if ``env_id`` is not registered or cannot be made here (a missing dependency), takes none
+        of ``env_kwargs`` or rejects their values, or a wrapper rejects it
     """
     check_env_id(env_id)
     try:
-        env = gym.make(env_id)
+        env = gym.make(env_id, **(env_kwargs or {}))
     except (gym.error.Error, ImportError) as error:  # gymnasium's DependencyNotInstalled, a missing module
         raise BadInput(f"cannot make environment {env_id!r}: {first_line(error)}") from error
+    except (TypeError, ValueError) as error:
+        if not env_kwargs:
+            raise
+        raise BadInput(
+            f"cannot make environment {env_id!r} with env_kwargs {dict(env_kwargs)!r}: {first_line(error)}"
+        ) from error
     return wrap_env(env, wrappers)
 
 
@@ -188,11 +197,12 @@ def resolve_run_config(
     hyperparameters.update(resolved.hyperparameters)
     hyperparameters["policy_kwargs"] = {**(hyperparameters.get("policy_kwargs") or {}), **resolved.policy_kwargs}
     wrappers = resolved.env_wrappers or ()
+    env_kwargs = resolved.env_kwargs
     count = n_envs or resolved.n_envs or 1
     if algo == "a3c":  # its workers make the environments: n_envs of them each
         hyperparameters["envs_per_worker"] = a3c_envs_per_worker(count, resolved.hyperparameters.get("envs_per_worker"))
         count = 1
-    policy = default_policy(env_id, wrappers)  # makes the environment: a failure is reported before any output
+    policy = default_policy(env_id, wrappers, env_kwargs)  # makes the env: a failure is reported before any output
     return RunConfig(
         algo=algo,
         env_id=env_id,
@@ -201,6 +211,7 @@ def resolve_run_config(
         n_envs=count,
         hyperparameters=hyperparameters,
         env_wrappers=wrappers,
+        env_kwargs=env_kwargs,
         seed=seed,
         vec_env=vec_env,
     )
@@ -222,9 +233,11 @@ def a3c_envs_per_worker(n_envs: int, envs_per_worker: int | None) -> int:
     return n_envs if n_envs != 1 else (envs_per_worker or 1)
 
 
-def default_policy(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> str:
+def default_policy(
+    env_id: str, wrappers: tuple[WrapperSpec, ...] = (), env_kwargs: Mapping[str, Any] | None = None
+) -> str:
     """``MultiInputPolicy`` for ``Dict`` observations (goal environments), else ``MlpPolicy``."""
-    env = open_env(env_id, wrappers)
+    env = open_env(env_id, wrappers, env_kwargs)
     try:
         return "MultiInputPolicy" if isinstance(env.observation_space, spaces.Dict) else "MlpPolicy"
     finally:
@@ -266,20 +279,29 @@ def _wrapped(env: gym.Env, wrappers: tuple[WrapperSpec, ...]) -> gym.Env:
     return EndedOutsideMonitor(wrap_env(env, wrappers))
 
 
-def open_monitored_env(env_id: str, wrappers: tuple[WrapperSpec, ...] = ()) -> gym.Env:
+def open_monitored_env(
+    env_id: str, wrappers: tuple[WrapperSpec, ...] = (), env_kwargs: Mapping[str, Any] | None = None
+) -> gym.Env:
     """One environment as :func:`make_env` builds each of its own: ``gym.make``, ``Monitor``, the wrappers, then
     :class:`EndedOutsideMonitor` (A3C's workers make theirs with it).
 
     :raises BadInput: as :func:`open_env`
     """
-    env: gym.Env = Monitor(open_env(env_id))
+    env: gym.Env = Monitor(open_env(env_id, env_kwargs=env_kwargs))
     return _wrapped(env, wrappers) if wrappers else env
 
 
 def make_env(
-    env_id: str, *, n_envs: int = 1, seed: int | None = None, wrappers: tuple[WrapperSpec, ...] = (), vec_env="dummy"
+    env_id: str,
+    *,
+    n_envs: int = 1,
+    seed: int | None = None,
+    wrappers: tuple[WrapperSpec, ...] = (),
+    env_kwargs: Mapping[str, Any] | None = None,
+    vec_env="dummy",
 ) -> VecEnv:
-    """``n_envs`` Monitor-wrapped copies of ``env_id`` (seeded ``seed``, ``seed + 1``, ...; the ``wrappers``
+    """``n_envs`` Monitor-wrapped copies of ``env_id`` (made with ``env_kwargs``, seeded ``seed``, ``seed + 1``,
+    ...; the ``wrappers``
     outside ``Monitor``, as SB3's and RL Zoo's ``make_vec_env`` put them, and :class:`EndedOutsideMonitor` over
     them) in a VecEnv, with
     channel-last images transposed by SB3's ``VecTransposeImage`` (as the algorithms do to the env they train
@@ -293,6 +315,7 @@ def make_env(
             env_id,
             n_envs=n_envs,
             seed=seed,
+            env_kwargs=dict(env_kwargs) if env_kwargs else None,
             wrapper_class=partial(_wrapped, wrappers=wrappers) if wrappers else None,
             vec_env_cls=VEC_ENVS[vec_env],
         )
@@ -340,8 +363,15 @@ def training_env(run: RunConfig) -> Any:
     """The run's training environments: a VecEnv of ``n_envs``, or for A3C, which makes its environments in each
     worker process (``envs_per_worker`` of them), the callable that makes one."""
     if run.algo == "a3c":
-        return partial(open_monitored_env, run.env_id, run.env_wrappers)
-    return make_env(run.env_id, n_envs=run.n_envs, seed=run.seed, wrappers=run.env_wrappers, vec_env=run.vec_env)
+        return partial(open_monitored_env, run.env_id, run.env_wrappers, run.env_kwargs)
+    return make_env(
+        run.env_id,
+        n_envs=run.n_envs,
+        seed=run.seed,
+        wrappers=run.env_wrappers,
+        env_kwargs=run.env_kwargs,
+        vec_env=run.vec_env,
+    )
 
 
 def default_output(run: RunConfig) -> Path:
@@ -717,7 +747,9 @@ def _write_outputs(
     means the run's outputs are complete."""
     plot_learning_curve(episodes, folder / "learning_curve.png", title=f"{run.algo.upper()} on {run.env_id}")
     assert run.seed is not None  # train() draws one
-    eval_env = make_env(run.env_id, seed=run.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
+    eval_env = make_env(
+        run.env_id, seed=run.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs
+    )
     try:
         evaluation = evaluate(model, eval_env, n_episodes=n_eval_episodes, deterministic=True)
     finally:
@@ -1031,9 +1063,11 @@ def detect_algorithm(data: Mapping[str, Any]) -> str | None:
     return _detect_algorithm(data)
 
 
-def recorded_env(model_path: Path, *, trust_pickles: bool = False) -> tuple[str, tuple[WrapperSpec, ...]] | None:
-    """The environment (and wrappers) recorded in ``config.yml`` beside a model (or, for a checkpoint, in its
-    run's folder), if it names exactly one.
+def recorded_env(
+    model_path: Path, *, trust_pickles: bool = False
+) -> tuple[str, tuple[WrapperSpec, ...], dict[str, Any]] | None:
+    """The environment (its id, wrappers and ``env_kwargs``) recorded in ``config.yml`` beside a model (or, for a
+    checkpoint, in its run's folder), if it names exactly one.
 
     The file came with the model: unless ``trust_pickles``, an env id or wrapper that would import a module of
     the file's choosing is refused (:func:`~sb3_trust.config.check_model_config`), before anything is imported.
@@ -1055,7 +1089,8 @@ def recorded_env(model_path: Path, *, trust_pickles: bool = False) -> tuple[str,
         )
     wrappers = zoo[env_ids[0]].get("env_wrapper")
     try:
-        return env_ids[0], () if wrappers is None else parse_env_wrappers(wrappers)
+        parsed = () if wrappers is None else parse_env_wrappers(wrappers)
+        return env_ids[0], parsed, parse_env_kwargs(zoo[env_ids[0]].get("env_kwargs"))
     except ValueError as error:
         raise BadInput(f"{config}: {error}") from error
 
@@ -1107,13 +1142,14 @@ def evaluate_zip(
     if algo is None:
         raise BadInput(f"cannot tell the algorithm of {path}; pass --algo")
     wrappers: tuple[WrapperSpec, ...] = ()
+    env_kwargs: dict[str, Any] = {}
     if env_id is None:
         recorded = recorded_env(path, trust_pickles=trust_pickles)
         if recorded is None:
             raise BadInput(f"no environment recorded beside {path} (config.yml); pass --env")
-        env_id, wrappers = recorded
-    open_env(env_id, wrappers).close()
-    env = make_env(env_id, seed=seed, wrappers=wrappers)
+        env_id, wrappers, env_kwargs = recorded
+    open_env(env_id, wrappers, env_kwargs).close()
+    env = make_env(env_id, seed=seed, wrappers=wrappers, env_kwargs=env_kwargs)
     try:
         # loaded without the env: SB3's load(env=...) would reseed it with the model's training seed
         try:

@@ -144,11 +144,12 @@ def translate_entry(path: str | Path, *, algo: str, env_id: str) -> dict[str, An
     run = RunConfig(
         algo=algo,
         env_id=env_id,
-        policy=entry.policy or default_policy(env_id, wrappers),
+        policy=entry.policy or default_policy(env_id, wrappers, entry.env_kwargs),
         n_timesteps=entry.n_timesteps or DEFAULT_N_TIMESTEPS,
         n_envs=n_envs,
         hyperparameters=hyperparameters,
         env_wrappers=wrappers,
+        env_kwargs=entry.env_kwargs,
     )
     try:
         return to_zoo_entry(run)

@@ -645,7 +645,9 @@ def run_one(spec: RunSpec) -> int:
     # the machine's speed reads the clocks of training; the never-moves reference trains nothing
     speed = None if spec.entry == NEVER_MOVES else machine_speed()
     model = None if spec.entry == NEVER_MOVES else build_model(run, device="cpu")
-    eval_env = make_env(run.env_id, seed=spec.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
+    eval_env = make_env(
+        run.env_id, seed=spec.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs
+    )
     actor = ZeroActions(eval_env.action_space) if model is None else model
     clock = TrainingClock()
 

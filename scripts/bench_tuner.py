@@ -288,7 +288,9 @@ def reevaluate_sb3_trust(task: Task, config: str, seed: int, episodes: int) -> t
     start = time.perf_counter()
     model.learn(task.n_timesteps)
     seconds = time.perf_counter() - start
-    eval_env = make_env(task.env_id, seed=seed + EVAL_OFFSET, wrappers=run_config.env_wrappers)
+    eval_env = make_env(
+        task.env_id, seed=seed + EVAL_OFFSET, wrappers=run_config.env_wrappers, env_kwargs=run_config.env_kwargs
+    )
     mean, success = evaluate(model, eval_env, episodes)
     eval_env.close()
     model.get_env().close()  # type: ignore[union-attr]

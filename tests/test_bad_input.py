@@ -691,7 +691,11 @@ META: dict[str, Spec | str] = {  # null in a zoo entry means "not given"
     "policy": Special("policy"),
     "normalize": "normalize",
     "env_wrapper": "env_wrapper",
+    "env_kwargs": "env_kwargs",
 }
+
+
+CARTPOLE_KWARGS = {"render_mode", "sutton_barto_reward"}  # what CartPole-v1's constructor takes
 
 
 def cli_invalid(algo: str, key: str) -> st.SearchStrategy:
@@ -711,6 +715,12 @@ def cli_invalid(algo: str, key: str) -> st.SearchStrategy:
                 [{"a": 1, "b": 2}], [3], 3,
             ]),
             words.map(lambda w: f"gymnasium.wrappers.{w}"),
+        )  # fmt: skip
+    if key == "env_kwargs":  # not a mapping of names, not plain values, or arguments CartPole-v1 does not take
+        return st.one_of(
+            st.sampled_from([[1, 2], 3, "text", {"1x": 2}, "dict(x=nn.ReLU)", "dict("]),
+            st.dictionaries(words.filter(lambda w: w.isidentifier() and w not in CARTPOLE_KWARGS), st.integers(),
+                            min_size=1),
         )  # fmt: skip
     spec = META.get(key) or ARGUMENTS[algo][key]
     assert not isinstance(spec, str)

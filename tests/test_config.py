@@ -170,7 +170,7 @@ def test_unknown_key_names_the_constructor_arguments():
     # TRPO's own arguments are listed, and what the command line sets (seed, device, env) is not
     assert {"cg_max_steps", "n_critic_updates", "target_kl", "policy_kwargs"} <= set(valid)
     assert not {"seed", "device", "env", "policy", "verbose", "_init_setup_model"} & set(valid)
-    assert message.endswith("(and the zoo's n_timesteps, n_envs, policy, normalize, env_wrapper)")
+    assert message.endswith("(and the zoo's n_timesteps, n_envs, policy, normalize, env_wrapper, env_kwargs)")
 
 
 def test_anchors_merges_and_default_entry(tmp_path):
@@ -375,3 +375,68 @@ def test_tuned_entries_train_their_studys_best_trial(algo: str, env_id: str, fol
             break
         comment.append(line)
     assert f"docs/studies/{folder}/" in " ".join(comment)
+
+
+def test_env_kwargs_reach_gym_make_for_training_evaluation_and_the_recorded_run(tmp_path, capsys):
+    """RL Zoo's ``env_kwargs``: Pendulum-v1 made with g=2.0 (its default is 10.0) for training, in config.yml
+    (read back by eval), and for eval of the saved model; a -p override merges into the entry's mapping."""
+    from sb3_trust.cli import main
+    from sb3_trust.training import make_env, recorded_env, training_env
+
+    config = tmp_path / "ppo.yml"
+    config.write_text("Pendulum-v1:\n  n_steps: 64\n  batch_size: 64\n  env_kwargs:\n    g: 2.0\n")
+    run = resolve_run_config(algo="ppo", env_id="Pendulum-v1", config_path=config, n_timesteps=64, seed=0)
+    assert run.env_kwargs == {"g": 2.0}
+    env = training_env(run)
+    assert env.envs[0].unwrapped.g == 2.0
+    env.close()
+    assert make_env("Pendulum-v1").envs[0].unwrapped.g == 10.0  # without them, the env's own default
+    overridden = resolve_run_config(
+        algo="ppo", env_id="Pendulum-v1", config_path=config, overrides=["env_kwargs=dict(render_mode=None)"], seed=0
+    )
+    assert overridden.env_kwargs == {"g": 2.0, "render_mode": None}
+    assert to_zoo_entry(run)["env_kwargs"] == {"g": 2.0}
+    output = tmp_path / "run"
+    argv = ["train", "--algo", "ppo", "--env", "Pendulum-v1", "--config", str(config), "--n-timesteps", "64"]
+    assert main([*argv, "--seed", "0", "--output", str(output), "--n-eval-episodes", "1"]) == 0
+    assert "env_kwargs:\n    g: 2.0" in (output / "config.yml").read_text()
+    assert recorded_env(output / "model.zip") == ("Pendulum-v1", (), {"g": 2.0})
+    capsys.readouterr()
+    assert main(["eval", str(output / "model.zip"), "--n-episodes", "1"]) == 0
+
+
+def test_ant_without_contact_forces_in_its_observation(tmp_path, capsys):
+    """Ant-v5's observation is 105 numbers, 27 without the contact forces (include_cfrc_ext_in_observation):
+    the policy is built for the env the entry makes, and eval of the saved model makes the same env (with the
+    default 105-number one it would refuse the model: its spaces differ)."""
+    from sb3_trust.cli import main
+
+    overrides = ["env_kwargs={include_cfrc_ext_in_observation: false}", "n_steps=64", "batch_size=64"]
+    run = resolve_run_config(algo="trpo", env_id="Ant-v5", overrides=overrides, seed=0)
+    model = build_model(run, device="cpu")
+    assert model.observation_space.shape == (27,)
+    model.get_env().close()  # type: ignore[union-attr]
+    default = build_model(resolve_run_config(algo="trpo", env_id="Ant-v5", seed=0), device="cpu")
+    assert default.observation_space.shape == (105,)
+    default.get_env().close()  # type: ignore[union-attr]
+    output = tmp_path / "ant"
+    argv = ["train", "--algo", "trpo", "--env", "Ant-v5", "--n-timesteps", "64", "--n-eval-episodes", "1"]
+    assert main([*argv, "--seed", "0", "--output", str(output), "-p", *overrides]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(output / "model.zip"), "--n-episodes", "1"]) == 0
+    assert main(["eval", str(output / "model.zip"), "--env", "Ant-v5", "--n-episodes", "1"]) == 2
+
+
+@pytest.mark.parametrize(
+    ("env_kwargs", "message"),
+    [
+        ("[1, 2]", "env_kwargs must map argument names to values (or be a 'dict(...)' string), got [1, 2]"),
+        ("dict(g=nn.ReLU)", "env_kwargs g: <class 'torch.nn.modules.activation.ReLU'> is not a plain value"),
+        ("{nope: 1}", "cannot make environment 'Pendulum-v1' with env_kwargs {'nope': 1}: "),
+    ],
+)
+def test_bad_env_kwargs_are_one_line_errors(env_kwargs, message, tmp_path):
+    with pytest.raises(BadInput) as caught:
+        resolve_run_config(algo="ppo", env_id="Pendulum-v1", overrides=[f"env_kwargs={env_kwargs}"], seed=0)
+    assert message in str(caught.value)
+    assert "\n" not in str(caught.value)

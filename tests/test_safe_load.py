@@ -856,7 +856,7 @@ def test_eval_reads_a_library_wrapper_of_the_config_beside_the_model(victim, tmp
     entry = "CartPole-v1:\n  env_wrapper:\n    - gymnasium.wrappers.ClipReward: {min_reward: 0.0, max_reward: 0.5}\n"
     path = downloaded_folder(victim, tmp_path / "download", entry)
     wrapper = ("gymnasium.wrappers.ClipReward", {"min_reward": 0.0, "max_reward": 0.5})
-    assert recorded_env(path) == ("CartPole-v1", (wrapper,))
+    assert recorded_env(path) == ("CartPole-v1", (wrapper,), {})
     assert main(["eval", str(path), "--n-episodes", "2", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["n_episodes"] == 2
 

@@ -106,6 +106,13 @@ def test_translate_keeps_zoo_schedules_and_fills_the_policy(tmp_path: Path) -> N
     assert entry["n_timesteps"] == 1_000_000  # rl_zoo3 needs the key; sb3-trust's default
 
 
+def test_translate_passes_env_kwargs_to_rl_zoo3(tmp_path: Path) -> None:
+    """rl_zoo3 reads an entry's env_kwargs itself (training and evaluation environments): they pass as given."""
+    config = tmp_path / "ppo.yml"
+    config.write_text("Pendulum-v1:\n  env_kwargs: {g: 2.0}\n")
+    assert translate_entry(config, algo="ppo", env_id="Pendulum-v1")["env_kwargs"] == {"g": 2.0}
+
+
 def test_translate_rejects_schedules_rl_zoo3_cannot_read(tmp_path: Path) -> None:
     config = tmp_path / "ppo.yml"
     config.write_text("default:\n  critic_learning_rate: lin_1e-3\n")

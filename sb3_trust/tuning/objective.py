@@ -102,7 +102,14 @@ class Objective:
                 models.append(build_model(run, device=self.device))
                 _schedule_over_whole_run(models[-1], run.n_timesteps)
                 assert run.seed is not None  # set above
-                eval_envs.append(make_env(run.env_id, seed=run.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers))
+                eval_envs.append(
+                    make_env(
+                        run.env_id,
+                        seed=run.seed + EVAL_SEED_OFFSET,
+                        wrappers=run.env_wrappers,
+                        env_kwargs=run.env_kwargs,
+                    )
+                )
             scores: list[float] = []
             for index in range(self.n_evaluations):
                 returns: dict[str, list[float]] = {}
@@ -197,7 +204,7 @@ def _schedule_over_whole_run(model: BaseAlgorithm, n_timesteps: int) -> None:
 
 def random_return(run: RunConfig, *, n_episodes: int, seed: int = 0) -> float:
     """Mean return of uniformly random actions on ``run``'s environment (the 0 of normalized returns)."""
-    env = make_env(run.env_id, seed=seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers)
+    env = make_env(run.env_id, seed=seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs)
     env.action_space.seed(seed)
     returns: list[float] = []
     try:

@@ -431,7 +431,7 @@ def _plan(settings: TuneSettings) -> _Plan:
 
 
 def _box_actions(run: RunConfig) -> bool:
-    env = open_env(run.env_id, run.env_wrappers)
+    env = open_env(run.env_id, run.env_wrappers, run.env_kwargs)
     try:
         return isinstance(env.action_space, gym.spaces.Box)
     finally:
