@@ -16,6 +16,10 @@
 #   (256-256) 9.2 (one thread, same process, 2026-12-24); a 1M-step run of the former 153-165 s (docs/benchmark.csv).
 #   The 300k studies' best-of-5 scores predicted 1M-step results poorly (TRPO Walker2d's tuned entry: 3709.8 and
 #   1553.8 on its first two benchmark seeds, RL Zoo's hyperparameters 4456.5 over five).
+#   Ant-v5's base leaves the contact forces out of the observation (env_kwargs include_cfrc_ext_in_observation:
+#   false): RL Zoo's TRPO point trained without them ended at 2334.3 after 1M steps, with them at 1295.5
+#   (one seed each, seed 1, 2026-12-24); the v3 env of the published results observed them as zeros. The study
+#   begun with them (3 trials) is kept in docs/studies/trpo-Ant-v5-1m-cfrc/.
 # <algo>:<env>:1m-confirm: after the 1M-step study, its base (RL Zoo's point) and its two best sampled trials
 #   (scripts/study_top.py) trained again on 3 more seeds each (1000-1008, apart from the study's 0-29 and the
 #   benchmark's), no pruning, scored by the mean over seeds of the last evaluation: one seed per trial left the
@@ -69,6 +73,10 @@ import sys, yaml; sys.path.insert(0, 'scripts')
 from bench_mujoco import rl_zoo_entry
 entry, _, source = rl_zoo_entry('$algo', '$env')
 print('# RL Zoo\'s tuned entry as the benchmark\'s rl-zoo entry trains it:', source)
+if '$env' == 'Ant-v5':
+    print('# on Ant-v5 without the contact forces in the observation, as the v3 env of its published results had them')
+    print('# (all zeros under MuJoCo 2.0, openai/gym#1541): 27 numbers instead of 105, the same reward')
+    entry['env_kwargs'] = {'include_cfrc_ext_in_observation': False}
 print(yaml.safe_dump({'$env': entry}, sort_keys=False), end='')" > "$output/base.yml" || exit 1
     trials=30
     [ "$algo" = ppo ] && trials=20  # a PPO trial takes about 3x a TRPO one
