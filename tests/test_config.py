@@ -349,7 +349,7 @@ def test_a_wrapper_ended_episode_is_reported_even_if_the_env_reuses_its_info_dic
 # The entries of zoo_configs/ that a study chose or confirmed, with the study's folder in docs/studies/
 # (scripts/tune_mujoco.sh, docs/results.md)
 TUNED_ENTRIES = [
-    ("trpo", "HalfCheetah-v5", "trpo-HalfCheetah-v5-1m-confirm"),
+    ("trpo", "HalfCheetah-v5", "trpo-HalfCheetah-v5-1m-paired"),
     ("trpo", "Hopper-v5", "trpo-Hopper-v5-1m-confirm"),
     ("trpo", "Walker2d-v5", "trpo-Walker2d-v5-1m"),
 ]

@@ -66,6 +66,9 @@ Pendulum-v1:
 #   The confirmation, scripts/tune_mujoco.sh trpo:HalfCheetah-v5:1m-confirm (3 more seeds each, 1000-1008,
 #   unpruned, the mean of the last evaluations; 2026-12-24, 02:09-02:19): this entry 4036.5 (4914.0, 4350.5,
 #   2845.0), trial 15's point 3937.4 (1778.9, 5061.8, 4971.5), RL Zoo's 3733.0 (4685.1, 1416.9, 5096.9).
+#   The paired confirmation, scripts/tune_mujoco.sh trpo:HalfCheetah-v5:1m-paired (all three on seeds 2000-2004,
+#   docs/studies/trpo-HalfCheetah-v5-1m-paired/; 2026-12-24, 02:36-03:04; scripts/confirm_verdict.py): this entry
+#   4879.2, trial 15's point 4436.8, RL Zoo's 2289.4; this entry minus RL Zoo's, paired: +2589.8 [+1902.8, +3442.6].
 # It replaces the locomotion preset's entry, which never ran at 1M steps.
 HalfCheetah-v5:
   normalize: true
