@@ -414,3 +414,84 @@ f8e1e36f9e81:
     non_finite: raise
     stats_window_size: 100
     policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.ReLU)
+d3c49652aff0:
+  algo: ppo
+  env: Walker2d-v5
+  entry: rl-zoo
+  source: rl_zoo3 2.9.2 hyperparams/ppo.yml Walker2d-v4
+  entry_as_given:
+    normalize: true
+    n_envs: 1
+    policy: MlpPolicy
+    n_timesteps: 1000000.0
+    batch_size: 32
+    n_steps: 512
+    gamma: 0.99
+    learning_rate: 5.05041e-05
+    ent_coef: 0.000585045
+    clip_range: 0.1
+    n_epochs: 20
+    gae_lambda: 0.95
+    max_grad_norm: 1
+    vf_coef: 0.871923
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 1
+    policy: MlpPolicy
+    learning_rate: 5.05041e-05
+    n_steps: 512
+    batch_size: 32
+    n_epochs: 20
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.1
+    clip_range_vf: null
+    normalize_advantage: minibatch
+    ent_coef: 0.000585045
+    vf_coef: 0.871923
+    max_grad_norm: 1.0
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]))
+e28219a0dd03:
+  algo: ppo
+  env: Ant-v5
+  entry: rl-zoo
+  source: rl_zoo3 2.9.2 hyperparams/ppo.yml Ant-v4
+  entry_as_given:
+    normalize: true
+    n_timesteps: 1000000.0
+    policy: MlpPolicy
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 1
+    policy: MlpPolicy
+    learning_rate: 0.0003
+    n_steps: 2048
+    batch_size: 64
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.2
+    clip_range_vf: null
+    normalize_advantage: minibatch
+    ent_coef: 0.0
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]))
