@@ -38,7 +38,7 @@ import sys
 import tempfile
 import time
 import traceback
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
@@ -126,9 +126,10 @@ CSV_FIELDS = [
     "commit",
     "config",  # hash of the resolved configuration (its text: <csv stem>_configs.yml)
     "machine_steps_per_s",  # the machine's speed when the run started (machine_speed); empty in rows before it
+    "cpu",  # the CPU model the run trained on (/proc/cpuinfo); empty in rows before it
 ]
-# the columns before machine_steps_per_s: such a CSV is upgraded in place (the new column empty)
-LEGACY_CSV_FIELDS = CSV_FIELDS[:-1]
+# the columns of older CSVs (before machine_steps_per_s; before cpu): upgraded in place, the new columns empty
+LEGACY_CSV_LAYOUTS = (CSV_FIELDS[:-2], CSV_FIELDS[:-1])
 # The machines differ: the same MuJoCo env has stepped 2.4x slower in one session than in another. Each run
 # measures this fixed workload in its own process first, so that its clocks can be read against its machine.
 SPEED_ENV = "HalfCheetah-v5"
@@ -355,9 +356,10 @@ def read_header(csv_path: Path) -> list[str] | None:
 
 
 def check_header(csv_path: Path) -> None:
-    """Refuse a CSV of other columns; upgrade one of :data:`LEGACY_CSV_FIELDS` (its rows: no machine speed)."""
+    """Refuse a CSV of other columns; upgrade one of :data:`LEGACY_CSV_LAYOUTS` (its rows: no machine speed or
+    CPU)."""
     header = read_header(csv_path)
-    if header == LEGACY_CSV_FIELDS:
+    if header in LEGACY_CSV_LAYOUTS:
         upgrade_csv(csv_path)
     elif header is not None and header != CSV_FIELDS:
         raise BenchmarkError(
@@ -366,10 +368,10 @@ def check_header(csv_path: Path) -> None:
 
 
 def upgrade_csv(csv_path: Path) -> None:
-    """Rewrite a CSV of :data:`LEGACY_CSV_FIELDS` with every column, the new ones empty (atomically: a crash
-    leaves the old file)."""
+    """Rewrite a CSV of one of :data:`LEGACY_CSV_LAYOUTS` with every column, the new ones empty (atomically: a
+    crash leaves the old file)."""
     with csv_lock(csv_path):
-        if read_header(csv_path) != LEGACY_CSV_FIELDS:
+        if read_header(csv_path) not in LEGACY_CSV_LAYOUTS:
             return  # upgraded by another process meanwhile
         with csv_path.open(newline="") as file:
             rows = list(csv.DictReader(file))
@@ -412,6 +414,7 @@ def _parse_row(row: dict[str, str]) -> dict[str, Any] | None:
             parsed[key] = float(row[key])
         for key in ("success_rate", "machine_steps_per_s"):  # empty: none reported, or a row from before
             parsed[key] = float(row[key]) if row[key] not in ("", "nan") else None
+        parsed["cpu"] = row["cpu"] or None
         return parsed
     except (KeyError, TypeError, ValueError):
         return None
@@ -673,6 +676,7 @@ def run_one(spec: RunSpec) -> int:
             "commit": commit,
             "config": digest,
             "machine_steps_per_s": speed,
+            "cpu": cpu_model(),
         }
         append_row(spec.csv_path, row)
         success = "" if result.success_rate is None else f", success {result.success_rate:.0%}"
@@ -1173,9 +1177,7 @@ def run_table(
     env_id: str, summaries: dict[tuple[str, str, str], EntrySummary], *, threshold: float | None, success: bool
 ) -> list[str]:
     """Every run of the env: its final evaluation, clocks, load and commit, or how far it got."""
-    header = (
-        f"| algo | entry | seed | final return | steps | wall s | CPU s | mean load | machine ({SPEED_ENV} steps/s)"
-    )
+    header = f"| algo | entry | seed | final return | steps | wall s | CPU s | mean load | machine ({SPEED_ENV} steps/s, CPU)"
     align = "|---|---|---:|---:|---:|---:|---:|---:|---:"
     if success:
         header += " | success"
@@ -1207,7 +1209,8 @@ def run_table(
                     fmt(final["train_wall_s"], 0),
                     fmt(final["train_cpu_s"], 0),
                     f"{load:.2f}",
-                    "not measured" if final["machine_steps_per_s"] is None else fmt(final["machine_steps_per_s"], 0),
+                    ("not measured" if final["machine_steps_per_s"] is None else fmt(final["machine_steps_per_s"], 0))
+                    + ("" if final["cpu"] is None else f", {final['cpu']}"),
                 ]
             cells += [fmt(final["mean_return"]), f"{final['step']:,}", *clocks]
             if success:
@@ -1301,7 +1304,9 @@ def method_lines(args: argparse.Namespace) -> list[str]:
         "- **Runs**: each a fresh process, `torch.set_num_threads(1)` and one BLAS thread, in the order algorithm, "
         "seed, env, entry, on a shared 2-core machine: several benchmark processes can share the CSV (each claims "
         "a run before it starts it), and other work may run beside them; the load column gives the load at each "
-        "evaluation, the machine column the machine's speed when the run started.",
+        "evaluation, the machine column the machine's speed when the run started and its CPU model (not recorded "
+        "in rows from before 2026-12-24: a row of another CPU or older training code can train another run from "
+        "the same seed, so a table's rows should share both).",
         "- **Superseded rows**: runs of an entry since replaced, and reference runs made with older training code, "
         "are moved to `benchmark_superseded.csv` beside the CSV (the report does not read it): the CSV holds one "
         "configuration per entry, each seed's run once.",
@@ -1350,7 +1355,12 @@ def runs_lines(args: argparse.Namespace, rows: list[dict[str, Any]]) -> list[str
             "Finished runs by sb3-trust commit: "
             + (", ".join(f"{commit}: {n}" for commit, n in sorted(by_commit.items())) or "none")
             + f". Load average at the evaluations: {min(loads):.2f} to {max(loads):.2f} (median "
-            f"{float(np.median(loads)):.2f}); CPU: {cpu_model()} ({os.cpu_count()} logical cores)."
+            f"{float(np.median(loads)):.2f}). CPUs of the finished runs: "
+            + ", ".join(
+                f"{cpu or 'not recorded'}: {n}"
+                for cpu, n in sorted(Counter(row["cpu"] for row in rows if row["final"]).items(), key=lambda x: -x[1])
+            )
+            + "."
         )
         speeds = sorted({row["machine_steps_per_s"] for row in rows if row["machine_steps_per_s"] is not None})
         if speeds:

@@ -12,7 +12,17 @@ from gymnasium import spaces
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 
 from _docs import MarkerError, require_markers, write_between_markers
-from bench_mujoco import EntrySummary, RunRecord, ZeroActions, _difference, evaluation_steps
+from bench_mujoco import (
+    CSV_FIELDS,
+    BenchmarkError,
+    EntrySummary,
+    RunRecord,
+    ZeroActions,
+    _difference,
+    check_header,
+    evaluation_steps,
+    read_header,
+)
 from confirm_verdict import verdict_lines
 from study_top import top_points
 
@@ -154,3 +164,19 @@ def test_difference_names_an_entry_that_is_rl_zoos_configuration():
     interval, judged = _difference(_summary("sb3-trust", "aaa", [4600.0, 3800.0]), reference)
     assert interval == "0.000 [0.000, 0.000]"
     assert judged == "at least as good (contains 0); the entry is RL Zoo's configuration"
+
+
+@pytest.mark.parametrize("missing", [2, 1])
+def test_an_older_benchmark_csv_is_upgraded_in_place_with_the_new_columns_empty(tmp_path: Path, missing: int):
+    """A CSV written before the machine-speed column (2 columns fewer) or before the CPU column (1 fewer) gets
+    the current header; its rows keep their values and leave the new columns empty. Other columns are refused."""
+    old = CSV_FIELDS[:-missing]
+    path = tmp_path / "benchmark.csv"
+    row = [str(i) for i in range(len(old))]
+    path.write_text(",".join(old) + "\n" + ",".join(row) + "\n")
+    check_header(path)
+    assert read_header(path) == CSV_FIELDS
+    assert path.read_text().splitlines()[1] == ",".join(row + [""] * missing)
+    path.write_text("env,algo,something\n")
+    with pytest.raises(BenchmarkError, match="has other columns"):
+        check_header(path)
