@@ -1177,7 +1177,8 @@ def run_table(
     env_id: str, summaries: dict[tuple[str, str, str], EntrySummary], *, threshold: float | None, success: bool
 ) -> list[str]:
     """Every run of the env: its final evaluation, clocks, load and commit, or how far it got."""
-    header = f"| algo | entry | seed | final return | steps | wall s | CPU s | mean load | machine ({SPEED_ENV} steps/s, CPU)"
+    header = "| algo | entry | seed | final return | steps | wall s | CPU s | mean load | "
+    header += f"machine ({SPEED_ENV} steps/s, CPU)"
     align = "|---|---|---:|---:|---:|---:|---:|---:|---:"
     if success:
         header += " | success"
