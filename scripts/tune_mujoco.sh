@@ -6,8 +6,8 @@
 #
 # <algo>:<env>: from the shipped entry (trial 0), with RL Zoo's hyperparameters queued as a trial, 30 (TRPO) or 20
 #   (PPO) trials of 300k steps, each scored by the best of 5 evaluations; and the manipulation study, PPO on
-#   FetchReach-v4 (sparse reward) from its entry with 8 environments stepped together, 20 trials of 100k steps
-#   scored on 10 episodes.
+#   FetchReach-v4 (sparse reward) from its entry (8 environments, gamma 0.95), 20 trials of 300k steps scored on
+#   10 episodes.
 # <algo>:<env>:1m: from RL Zoo's tuned hyperparameters for the v4 env (trial 0, written to the study's base.yml by
 #   scripts/bench_mujoco.py's rl_zoo_entry, as the benchmark's rl-zoo entry trains them), 30 (PPO: 20) trials of
 #   1M steps, the benchmark's budget, each scored by its last evaluation (10 episodes), as the benchmark scores a
@@ -103,12 +103,10 @@ print(yaml.safe_dump({'$env': entry}, sort_keys=False), end='')" > "$output/base
   enqueue=()
   for point in "${zoo[@]}"; do enqueue+=(--enqueue "$point"); done
   case $study in
-    # trial 0 is the entry with 8 envs (a rollout of 8 x 2048 steps); trial 1 keeps the entry's 2048-step
-    # rollout with 8 envs and a 4x larger minibatch. Last in the queue: trial 1's configuration, trained by sb3-trust train
-    # for 100k steps (seed 0), reached no success and its exploration faded (training episodes' mean return
-    # -49.5 in the first 10k steps, -49.9 from 40k on); a search at this budget may see no signal at all
-    *:Fetch*) budget=(--n-envs 8 --n-trials 20 --max-trials 20 --n-timesteps 100000 --n-eval-episodes 10
-                      --enqueue n_steps=256,batch_size=256) ;;
+    # trial 0 is the entry (8 envs, rollouts of 8 x 256 steps, gamma 0.95); with gamma 0.99 no configuration tried
+    # reached the goal in 100k-300k steps, with 0.95 the entry's first success came at about 80k steps (seed 0), so
+    # trials get 300k
+    *:Fetch*) budget=(--n-trials 20 --max-trials 20 --n-timesteps 300000 --n-eval-episodes 10) ;;
     # TRPO Hopper and Walker2d (30 trials each) were tuned before the RL Zoo points were queued. TRPO Ant: its preset
     # entry (trial 0) stays near its first evaluation (86, then -4..2), and the first sampled trials fall from ~1000
     # (standing still) as they train; the RL Zoo points went into the running study as trials 6 and 7

@@ -112,10 +112,10 @@ Swimmer-v5:
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs).
-# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -50.0 +/- 0.0 over 10
-#   deterministic episodes, success rate 0.00 after 50k steps, 119 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env FetchReach-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
-FetchReach-v4: &manipulation
+# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -0.6 +/- 0.3 over 10
+#   deterministic episodes, success rate 1.00 after 50k steps, 135 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env FetchReachDense-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
+FetchReachDense-v4: &manipulation
   normalize: true
   n_timesteps: !!float 2e5
   policy: MultiInputPolicy
@@ -125,12 +125,21 @@ FetchReach-v4: &manipulation
   clip_range: 0.2
   n_epochs: 10
 
-# From the manipulation preset.
-# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -0.6 +/- 0.3 over 10
-#   deterministic episodes, success rate 1.00 after 50k steps, 135 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env FetchReachDense-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
-FetchReachDense-v4:
+# The sparse-reward FetchReach: the manipulation preset with 8 environments (rollouts of 8 x 256 steps, minibatches
+# of 256) and gamma 0.95 for 0.99. Explored on seed 0 (2026-12-24, 300k steps, 20 deterministic episodes): with
+# gamma 0.99 the policy never reached the goal (return -49.8 +/- 0.4, success rate 0.00; at 100k steps it had not
+# either, with one environment or eight), with 0.95 it reached it in every episode (return -1.45 +/- 0.86, success
+# rate 1.00; training episodes' success rate 0.01 at 83k steps, 0.44 at 165k, 0.98 at 206k), in 215 s of training:
+#   sb3-trust train --algo ppo --env FetchReach-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 300000
+#   --n-eval-episodes 20
+# The benchmark's 5 seeds at 500k steps: docs/benchmark.md.
+FetchReach-v4:
   <<: *manipulation
+  n_envs: 8
+  n_timesteps: !!float 5e5
+  n_steps: 256
+  batch_size: 256
+  gamma: 0.95
 
 # From the manipulation preset, with a longer budget (pushing is much harder than reaching).
 # Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -45.0 +/- 15.0 over 10
