@@ -264,7 +264,11 @@ def test_callbacks_see_every_step_of_every_environment():
     # within an update: step by step, each step's environments in order (worker, 0), (worker, 1)
     first_worker = log.pairs[0][0]
     assert log.pairs[:10] == [(first_worker, j) for _ in range(5) for j in (0, 1)]
-    assert {pair for pair in log.pairs} == {(k, j) for k in (0, 1) for j in (0, 1)}
+    # every worker that stepped stepped both its environments (which workers step is the scheduler's: on a loaded
+    # machine the first worker up can finish all 100 updates before the second has started)
+    workers = {worker for worker, _ in log.pairs}
+    assert workers <= {0, 1}
+    assert set(log.pairs) == {(k, j) for k in workers for j in (0, 1)}
     assert len(model.ep_info_buffer) > 0  # episodes of every environment reach the main process's statistics
     _assert_no_workers_left()
 
