@@ -39,7 +39,7 @@ import tempfile
 import time
 import traceback
 from collections import Counter, defaultdict
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
@@ -925,7 +925,7 @@ def write_report(args: argparse.Namespace) -> Path:
     envs = list(dict.fromkeys([*MUJOCO_ENVS, *args.envs, *(row["env"] for row in rows)]))
     summaries: dict[tuple[str, str, str], EntrySummary] = {}
     for env_id in envs:
-        for algo in ALGOS:
+        for algo in listed_algos(env_id, records):
             for entry in ENTRIES:
                 if not entry_applies(entry, env_id):
                     continue
@@ -950,6 +950,15 @@ def write_report(args: argparse.Namespace) -> Path:
             raise BenchmarkError(f"--write: {error}") from error
         print(f"wrote the goal table into {target}", file=sys.stderr)
     return report
+
+
+def listed_algos(env_id: str, records: Mapping[RunKey, RunRecord]) -> list[str]:
+    """The algorithms the report lists for an env: both on a MuJoCo env (the goal compares them); on a manipulation
+    env only those with runs, once any has, since its rows are the best configuration found, whichever algorithm."""
+    if env_id not in MANIPULATION_ENVS:
+        return list(ALGOS)
+    with_runs = [algo for algo in ALGOS if any(key[:2] == (algo, env_id) for key in records)]
+    return with_runs or list(ALGOS)
 
 
 def _budget(rows: list[dict[str, Any]], env_id: str, planned: int) -> int:
@@ -1110,6 +1119,9 @@ def env_section(
         )
     else:
         lines += ["", "No on-policy result is published for this env: these rows are the anchor."]
+        listed = sorted({s.algo for s in entries})
+        if len(listed) < len(ALGOS):
+            lines[-1] += f" Only {', '.join(a.upper() for a in listed)} has runs here: the best configuration found."
         if any(s.entry == NEVER_MOVES for s in entries):
             lines += [
                 "",

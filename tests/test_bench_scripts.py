@@ -21,6 +21,7 @@ from bench_mujoco import (
     _difference,
     check_header,
     evaluation_steps,
+    listed_algos,
     read_header,
 )
 from confirm_verdict import verdict_lines
@@ -180,3 +181,13 @@ def test_an_older_benchmark_csv_is_upgraded_in_place_with_the_new_columns_empty(
     path.write_text("env,algo,something\n")
     with pytest.raises(BenchmarkError, match="has other columns"):
         check_header(path)
+
+
+def test_a_manipulation_env_lists_only_the_algorithms_with_runs():
+    """MuJoCo envs list TRPO and PPO whatever ran (the goal compares both); a manipulation env with PPO runs only
+    lists PPO; one with no runs yet lists both, as pending."""
+    record = RunRecord(("ppo", "FetchReach-v4", "sb3-trust", 0), [], running=False)
+    records = {record.key: record}
+    assert listed_algos("Walker2d-v5", records) == ["trpo", "ppo"]
+    assert listed_algos("FetchReach-v4", records) == ["ppo"]
+    assert listed_algos("FetchPush-v4", records) == ["trpo", "ppo"]
