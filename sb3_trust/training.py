@@ -301,11 +301,10 @@ def make_env(
     vec_env="dummy",
 ) -> VecEnv:
     """``n_envs`` Monitor-wrapped copies of ``env_id`` (made with ``env_kwargs``, seeded ``seed``, ``seed + 1``,
-    ...; the ``wrappers``
-    outside ``Monitor``, as SB3's and RL Zoo's ``make_vec_env`` put them, and :class:`EndedOutsideMonitor` over
-    them) in a VecEnv, with
-    channel-last images transposed by SB3's ``VecTransposeImage`` (as the algorithms do to the env they train
-    on), so that a model trained on images can be evaluated on it.
+    ...; the ``wrappers`` outside ``Monitor``, as SB3's and RL Zoo's ``make_vec_env`` put them, and
+    :class:`EndedOutsideMonitor` over them) in a VecEnv, with channel-last images transposed by SB3's
+    ``VecTransposeImage`` (as the algorithms do to the env they train on), so that a model trained on images can
+    be evaluated on it.
 
     ``subproc`` workers ignore SIGINT and SIGTERM: Ctrl-C reaches the terminal's whole process group, and the
     main process, which stops training cleanly on either, still needs its workers to reach a checkpoint.
@@ -372,6 +371,12 @@ def training_env(run: RunConfig) -> Any:
         env_kwargs=run.env_kwargs,
         vec_env=run.vec_env,
     )
+
+
+def evaluation_env(run: RunConfig, seed: int) -> VecEnv:
+    """One environment of ``run``'s env, wrappers and ``env_kwargs``, seeded ``seed + EVAL_SEED_OFFSET``: the
+    evaluation env of a run seeded ``seed``, whose training envs never share its seeds."""
+    return make_env(run.env_id, seed=seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs)
 
 
 def default_output(run: RunConfig) -> Path:
@@ -747,9 +752,7 @@ def _write_outputs(
     means the run's outputs are complete."""
     plot_learning_curve(episodes, folder / "learning_curve.png", title=f"{run.algo.upper()} on {run.env_id}")
     assert run.seed is not None  # train() draws one
-    eval_env = make_env(
-        run.env_id, seed=run.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs
-    )
+    eval_env = evaluation_env(run, run.seed)
     try:
         evaluation = evaluate(model, eval_env, n_episodes=n_eval_episodes, deterministic=True)
     finally:

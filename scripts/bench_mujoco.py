@@ -605,7 +605,7 @@ def run_one(spec: RunSpec) -> int:
     th.set_num_threads(1)
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from sb3_trust.training import EVAL_SEED_OFFSET, build_model, evaluate, make_env
+    from sb3_trust.training import build_model, evaluate, evaluation_env
 
     claim = claim_run(spec.csv_path, spec.key)
     if claim is None:
@@ -648,9 +648,7 @@ def run_one(spec: RunSpec) -> int:
     # the machine's speed reads the clocks of training; the never-moves reference trains nothing
     speed = None if spec.entry == NEVER_MOVES else machine_speed()
     model = None if spec.entry == NEVER_MOVES else build_model(run, device="cpu")
-    eval_env = make_env(
-        run.env_id, seed=spec.seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs
-    )
+    eval_env = evaluation_env(run, spec.seed)
     actor = ZeroActions(eval_env.action_space) if model is None else model
     clock = TrainingClock()
 

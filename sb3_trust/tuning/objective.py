@@ -1,6 +1,6 @@
 """The tuning objective: train a trial's hyperparameters on several seeds (and envs), evaluate as it learns.
 
-A trial trains through :mod:`sb3_trust.training` (``build_model``, ``make_env``, ``evaluate``), the code that
+A trial trains through :mod:`sb3_trust.training` (``build_model``, ``evaluation_env``, ``evaluate``), the code that
 ``sb3-trust train`` runs, so a tuned config and a trained run cannot drift apart. Its ``n_seeds`` models (per
 env id) are trained side by side in ``n_evaluations`` chunks; after each chunk every model is evaluated
 deterministically on its own evaluation environment, and the mean over seeds (over envs, of per-env normalized
@@ -32,7 +32,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_trust.config import RunConfig
-from sb3_trust.training import EVAL_SEED_OFFSET, build_model, evaluate, make_env
+from sb3_trust.training import build_model, evaluate, evaluation_env
 from sb3_trust.tuning.spaces import SearchSpace
 
 OBJECTIVES = ("best", "last")  # a trial's value: the best of its evaluations, or the last
@@ -102,14 +102,7 @@ class Objective:
                 models.append(build_model(run, device=self.device))
                 _schedule_over_whole_run(models[-1], run.n_timesteps)
                 assert run.seed is not None  # set above
-                eval_envs.append(
-                    make_env(
-                        run.env_id,
-                        seed=run.seed + EVAL_SEED_OFFSET,
-                        wrappers=run.env_wrappers,
-                        env_kwargs=run.env_kwargs,
-                    )
-                )
+                eval_envs.append(evaluation_env(run, run.seed))
             scores: list[float] = []
             for index in range(self.n_evaluations):
                 returns: dict[str, list[float]] = {}
@@ -204,7 +197,7 @@ def _schedule_over_whole_run(model: BaseAlgorithm, n_timesteps: int) -> None:
 
 def random_return(run: RunConfig, *, n_episodes: int, seed: int = 0) -> float:
     """Mean return of uniformly random actions on ``run``'s environment (the 0 of normalized returns)."""
-    env = make_env(run.env_id, seed=seed + EVAL_SEED_OFFSET, wrappers=run.env_wrappers, env_kwargs=run.env_kwargs)
+    env = evaluation_env(run, seed)
     env.action_space.seed(seed)
     returns: list[float] = []
     try:
