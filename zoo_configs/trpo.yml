@@ -149,31 +149,57 @@ Walker2d-v5:
   sub_sampling_factor: 1
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-# From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
-# normalization.
-# Measured (one seed, short budget; not converged): return 3.3 +/- 12.4 over 10
-#   deterministic episodes after 100k steps, 82 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo trpo --env Ant-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
-#   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
-#   154.9 +/- 181.1.)
-Ant-v5: &locomotion
+# RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/trpo.yml Ant-v4, SB3's 64-64 network) without the
+# contact forces in the observation, kept by the paired confirmation of the 1M-step study (issue 16),
+# docs/studies/trpo-Ant-v5-1m-paired/. The v3 env of RL Zoo's published results observed them as zeros (MuJoCo 2.0,
+# openai/gym#1541); with them RL Zoo's point ended at 1295.5 after 1M steps, without them at 2334.3 (seed 1,
+# scripts/ant_contact_forces.py).
+#   The study: scripts/tune_mujoco.sh trpo:Ant-v5:1m, i.e. sb3-trust tune --algo trpo --env Ant-v5 --config
+#   docs/studies/trpo-Ant-v5-1m/base.yml --n-trials 30 --max-trials 30 --n-timesteps 1000000 --objective last
+#   --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1 --output
+#   docs/studies/trpo-Ant-v5-1m, two such workers (task search, TPE, median pruner): 1M steps on one seed per trial
+#   (seeds 0-30), scored by the last of 5 deterministic evaluations of 10 episodes. This entry (trial 0): 4266.1;
+#   above it trials 17 and 14 (gamma 0.957): 5419.0 and 4491.3. 19 trials complete, 11 pruned, 1 failed (its
+#   worker stopped). 2026-12-24, 03:05-04:33, commits 0f3d1ca-33570f3.
+#   The paired confirmation, scripts/tune_mujoco.sh trpo:Ant-v5:1m-paired (all three on seeds 2000-2004, unpruned,
+#   the mean of the last evaluations; 2026-12-24, 05:03-05:39, commit e7a5df6;
+#   scripts/confirm_verdict.py): this entry 3685.1, trial 17's point 3843.4, trial 14's 3350.8; minus this entry,
+#   paired: +158.3 [-523.6, +986.9] and -334.3 [-1398.1, +1099.6]: neither interval lies above 0.
+# It replaces the locomotion preset's entry, which never ran at 1M steps.
+Ant-v5:
   normalize: true
+  n_envs: 2
   n_timesteps: !!float 1e6
   policy: MlpPolicy
-  learning_rate: !!float 1e-4
-  gamma: 0.995
-  gae_lambda: 0.97
-  n_critic_updates: 15
+  learning_rate: !!float 1e-3
+  n_steps: 1024
+  batch_size: 128
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_critic_updates: 20
+  cg_max_steps: 25
+  cg_damping: 0.1
+  target_kl: 0.01
+  sub_sampling_factor: 1
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  env_kwargs:
+    include_cfrc_ext_in_observation: false
 
-# From the locomotion preset, with RL Zoo's longer budget for Humanoid.
+# From the locomotion preset (critic lr 1e-4, gamma 0.995, GAE lambda 0.97, 15 critic epochs), with in-model
+# normalization, and RL Zoo's longer budget for Humanoid.
 # Measured (one seed, short budget; not converged): return 351.4 +/- 32.9 over 10
 #   deterministic episodes after 100k steps, 98 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo trpo --env Humanoid-v5 --config zoo_configs/trpo.yml --seed 0 --n-timesteps 100000
 #   (The same run with the joint-KL bound, `kl_action_reduction: sum`, TRPO's default before 8ca642a:
 #   305.8 +/- 12.3.)
-Humanoid-v5:
-  <<: *locomotion
+Humanoid-v5: &locomotion
+  normalize: true
   n_timesteps: !!float 2e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-4
+  gamma: 0.995
+  gae_lambda: 0.97
+  n_critic_updates: 15
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return 41.3 +/- 1.1 over 10
@@ -183,6 +209,7 @@ Humanoid-v5:
 #   40.3 +/- 1.1.)
 Swimmer-v5:
   <<: *locomotion
+  n_timesteps: !!float 1e6
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (critic lr 3e-4, gamma 0.99, GAE lambda 0.95, 10 critic epochs).
