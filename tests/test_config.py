@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -349,24 +350,45 @@ def test_a_wrapper_ended_episode_is_reported_even_if_the_env_reuses_its_info_dic
 # The entries of zoo_configs/ that a study chose or confirmed, with the study's folder in docs/studies/
 # (scripts/tune_mujoco.sh, docs/results.md)
 TUNED_ENTRIES = [
+    ("trpo", "Ant-v5", "trpo-Ant-v5-1m-paired"),
     ("trpo", "HalfCheetah-v5", "trpo-HalfCheetah-v5-1m-paired"),
     ("trpo", "Hopper-v5", "trpo-Hopper-v5-1m-confirm"),
     ("trpo", "Walker2d-v5", "trpo-Walker2d-v5-1m"),
 ]
 
 
+def chosen_config(study: Path) -> Path:
+    """The config a study chose: its ``best.yml``; for a paired confirmation the point of its verdict
+    (``scripts/confirm_verdict.py``): the best trial's ``best.yml`` if a sampled point won, else the base, the 1M-step
+    study's ``base.yml`` (the confirmation's ``--config``)."""
+    if not study.name.endswith("-paired"):
+        return study / "best.yml"
+    sys.path.insert(0, str(ZOO_CONFIGS.parent / "scripts"))
+    from confirm_verdict import read_trials, verdict_lines
+
+    trials = read_trials(study / "trials.csv")
+    _, chosen = verdict_lines(trials)
+    base = next(trial["number"] for trial in trials if trial["base"])
+    if chosen == base:
+        return study.parent / study.name.removesuffix("-paired") / "base.yml"
+    assert (study / "best.yml").read_text().startswith(f"# Best trial ({chosen}, "), "the verdict is not the best"
+    return study / "best.yml"
+
+
 @pytest.mark.parametrize(("algo", "env_id", "folder"), TUNED_ENTRIES)
-def test_tuned_entries_train_their_studys_best_trial(algo: str, env_id: str, folder: str):
-    """A tuned entry of zoo_configs/<algo>.yml resolves to what its study's best.yml resolves to (every
-    constructor argument, n_envs, policy, normalization, wrappers), the budget aside, and the comment above it
-    names the study's folder: an edit of either that the other does not follow fails here."""
+def test_tuned_entries_train_their_studys_chosen_point(algo: str, env_id: str, folder: str):
+    """A tuned entry of zoo_configs/<algo>.yml resolves to what its study chose resolves to (every constructor
+    argument, n_envs, policy, normalization, wrappers, env_kwargs), the budget aside, and the comment above it
+    names the study's folder: an edit of either that the other does not follow fails here. A paired confirmation
+    chooses by its verdict: TRPO Ant-v5's kept its base (RL Zoo's point), which was not its best trial (3685.1
+    against trial 1's 3843.4, whose paired interval contains 0), TRPO HalfCheetah-v5's a sampled point."""
     shipped = ZOO_CONFIGS / f"{algo}.yml"
     study = ZOO_CONFIGS.parent / "docs" / "studies" / folder
-    entry, best = (
+    entry, chosen = (
         to_zoo_entry(resolve_run_config(algo=algo, env_id=env_id, config_path=path, n_timesteps=10**6, seed=0))
-        for path in (shipped, study / "best.yml")
+        for path in (shipped, chosen_config(study))
     )
-    assert entry == best
+    assert entry == chosen
     lines = shipped.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.split(":")[0] == env_id)
     comment = []
