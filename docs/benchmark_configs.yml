@@ -550,3 +550,55 @@ e28219a0dd03:
     actions: zeros
     env_wrapper: null
     rollout: 2048
+00013ce78e57:
+  algo: trpo
+  env: Ant-v5
+  entry: sb3-trust
+  source: zoo_configs/trpo.yml Ant-v5
+  entry_as_given:
+    normalize: true
+    n_envs: 2
+    n_timesteps: 1000000.0
+    policy: MlpPolicy
+    learning_rate: 0.001
+    n_steps: 1024
+    batch_size: 128
+    gamma: 0.99
+    gae_lambda: 0.95
+    n_critic_updates: 20
+    cg_max_steps: 25
+    cg_damping: 0.1
+    target_kl: 0.01
+    sub_sampling_factor: 1
+    policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))
+    env_kwargs:
+      include_cfrc_ext_in_observation: false
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 2
+    policy: MlpPolicy
+    env_kwargs:
+      include_cfrc_ext_in_observation: false
+    learning_rate: 0.001
+    n_steps: 1024
+    batch_size: 128
+    gamma: 0.99
+    cg_max_steps: 25
+    cg_damping: 0.1
+    line_search_shrinking_factor: 0.8
+    line_search_max_iter: 10
+    n_critic_updates: 20
+    gae_lambda: 0.95
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    normalize_advantage: true
+    target_kl: 0.01
+    sub_sampling_factor: 1
+    ent_coef: 0.0
+    kl_action_reduction: mean
+    fisher_vector_product: analytic
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]))
