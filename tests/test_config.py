@@ -350,6 +350,7 @@ def test_a_wrapper_ended_episode_is_reported_even_if_the_env_reuses_its_info_dic
 # The entries of zoo_configs/ that a study chose or confirmed, with the study's folder in docs/studies/
 # (scripts/tune_mujoco.sh, docs/results.md)
 TUNED_ENTRIES = [
+    ("ppo", "HalfCheetah-v5", "ppo-HalfCheetah-v5-1m-paired"),
     ("trpo", "Ant-v5", "trpo-Ant-v5-1m-paired"),
     ("trpo", "HalfCheetah-v5", "trpo-HalfCheetah-v5-1m-paired"),
     ("trpo", "Hopper-v5", "trpo-Hopper-v5-1m-confirm"),

@@ -90,7 +90,7 @@ def test_samplers_search_the_task_space(zoo_name: str, n_actions: int) -> None:
 
 
 def test_translate_normalize_to_in_model_normalization() -> None:
-    entry = translate_entry(ZOO_CONFIGS / "ppo.yml", algo="ppo", env_id="HalfCheetah-v5")
+    entry = translate_entry(ZOO_CONFIGS / "ppo.yml", algo="ppo", env_id="Humanoid-v5")
     # rl_zoo3 would wrap VecNormalize for `normalize: true`; the translated entry normalizes inside the policy
     assert "normalize" not in entry
     assert parse_policy_kwargs(entry["policy_kwargs"]) == {"normalize_observations": True, "normalize_rewards": True}

@@ -60,13 +60,13 @@ CartPole-v1:
 
 # === MuJoCo locomotion ===
 # From the locomotion preset (lr 1e-4, gamma 0.995, GAE lambda 0.97, clip 0.2, 15 epochs), with in-model
-# normalization.
-# Measured (one seed, short budget; not converged): return 194.6 +/- 533.8 over 10
-#   deterministic episodes after 100k steps, 83 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env HalfCheetah-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
-HalfCheetah-v5: &locomotion
+# normalization, and RL Zoo's longer budget for Humanoid. The other MuJoCo entries that are not tuned merge it.
+# Measured (one seed, short budget; not converged): return 398.7 +/- 53.7 over 10
+#   deterministic episodes after 100k steps, 168 s of training on a shared 2-core machine (2026-12):
+#   sb3-trust train --algo ppo --env Humanoid-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
+Humanoid-v5: &locomotion
   normalize: true
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 1e7
   policy: MlpPolicy
   learning_rate: !!float 1e-4
   gamma: 0.995
@@ -74,12 +74,47 @@ HalfCheetah-v5: &locomotion
   clip_range: 0.2
   n_epochs: 15
 
+# RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml HalfCheetah-v4: ReLU 256-256, log_std_init
+# -2, no orthogonal initialization), kept by the paired confirmation of the 1M-step study (issue 16),
+# docs/studies/ppo-HalfCheetah-v5-1m-paired/. SB3's PPO defaults where RL Zoo's entry names nothing (ent_coef,
+# advantages normalized per minibatch), as the benchmark's rl-zoo entry trains it.
+#   The study: scripts/tune_mujoco.sh ppo:HalfCheetah-v5:1m, i.e. sb3-trust tune --algo ppo --env HalfCheetah-v5
+#   --config docs/studies/ppo-HalfCheetah-v5-1m/base.yml --n-trials 20 --max-trials 20 --n-timesteps 1000000
+#   --objective last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1
+#   --output docs/studies/ppo-HalfCheetah-v5-1m, one worker (task search, TPE, median pruner): 1M steps on one
+#   seed per trial (seeds 0-20), scored by the last of 5 deterministic evaluations of 10 episodes. This entry
+#   (trial 0): 4819.6; the next, trials 17 and 16 (rollouts of 4096 steps, gamma 0.998): 3300.6 and 2848.2. 10
+#   trials complete, 10 pruned, 1 failed (NaN gradients). 2026-12-24, 05:27-06:07, commit a861b88.
+#   The paired confirmation, scripts/tune_mujoco.sh ppo:HalfCheetah-v5:1m-paired (all three on seeds 2000-2004,
+#   unpruned, the mean of the last evaluations; 2026-12-24, 06:07-06:39, commit 1e09a49;
+#   scripts/confirm_verdict.py): this entry 3754.9, trial 17's point 3236.1, trial 16's 3444.7; minus this entry,
+#   paired: -518.8 [-1649.2, +611.6] and -310.2 [-1862.0, +1102.9].
+# It replaces the locomotion preset's entry, which never ran at 1M steps.
+HalfCheetah-v5:
+  normalize: true
+  n_envs: 1
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 2.0633e-5
+  n_steps: 512
+  batch_size: 64
+  n_epochs: 20
+  gamma: 0.98
+  gae_lambda: 0.92
+  clip_range: 0.1
+  normalize_advantage: minibatch
+  ent_coef: 0.000401762
+  vf_coef: 0.58096
+  max_grad_norm: 0.8
+  policy_kwargs: "dict(log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return 2611.5 +/- 4.8 over 10
 #   deterministic episodes after 100k steps, 86 s of training on a shared 2-core machine (2026-12):
 #   sb3-trust train --algo ppo --env Hopper-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Hopper-v5:
   <<: *locomotion
+  n_timesteps: !!float 1e6
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return 439.6 +/- 2.9 over 10
@@ -87,6 +122,7 @@ Hopper-v5:
 #   sb3-trust train --algo ppo --env Walker2d-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Walker2d-v5:
   <<: *locomotion
+  n_timesteps: !!float 1e6
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return -1.4 +/- 10.4 over 10
@@ -94,14 +130,7 @@ Walker2d-v5:
 #   sb3-trust train --algo ppo --env Ant-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Ant-v5:
   <<: *locomotion
-
-# From the locomotion preset, with RL Zoo's longer budget for Humanoid.
-# Measured (one seed, short budget; not converged): return 398.7 +/- 53.7 over 10
-#   deterministic episodes after 100k steps, 168 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env Humanoid-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
-Humanoid-v5:
-  <<: *locomotion
-  n_timesteps: !!float 1e7
+  n_timesteps: !!float 1e6
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return 43.6 +/- 1.6 over 10
@@ -109,6 +138,7 @@ Humanoid-v5:
 #   sb3-trust train --algo ppo --env Swimmer-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
 Swimmer-v5:
   <<: *locomotion
+  n_timesteps: !!float 1e6
 
 # === gymnasium-robotics manipulation (goal environments: Dict observations) ===
 # From the manipulation preset (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs).
