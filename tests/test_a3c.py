@@ -303,20 +303,20 @@ def test_save_load_predicts_identically(tmp_path):
 # Budgets and thresholds from calibration runs of this code (2 workers, 10 deterministic evaluation episodes,
 # seeds 0-4); asynchrony makes runs of one seed differ too, so the margins are wide.
 def test_learns_cartpole():
-    # 60k steps, zoo_configs/a3c.yml's CartPole entry (32-step rollouts, RMSprop 1e-3, ent_coef 0.01, GAE 0.95,
+    # 100k steps, zoo_configs/a3c.yml's CartPole entry (32-step rollouts, RMSprop 1e-3, ent_coef 0.01, GAE 0.95,
     # normalized advantages, clipping 0.5, 64-64 Tanh trunk); an untrained policy's deterministic return is ~9.4.
-    # Calibration, seed 0 eight times with both cores busy (worker scheduling is what differs between them):
-    # 131.6, 130.0, 97.8, 214.6, 124.4, 186.6, 420.5, 250.4 -> threshold 60. At 30k steps, this test's budget
-    # before 2026-12-24 (quiet calibration 91.4-193.4), the same eight ended at 30.1-224.4 and one full-suite run
-    # at 23.3: too close to the threshold when the machine is loaded.
+    # Calibration (2026-12-24, one torch thread as here, seed 0; worker scheduling is what differs between runs):
+    # quiet machine 132.7, 143.6, 159.2, 180.5, 184.2, 191.5, 218.1, 403.2; two such runs side by side (4 workers
+    # on 2 cores) 52.2, 96.6, 106.3, 114.2, 122.1, 131.7, 184.2, 222.9 -> threshold 40. At 60k steps, the budget
+    # before, a quiet machine gave 37.9-177.3 (5 runs) and full-suite runs 44.5 and 24.3: below its threshold of 60.
     model = A3C(
         "MlpPolicy", "CartPole-v1", n_workers=2, seed=0, n_steps=32, learning_rate=1e-3, ent_coef=0.01,
         gae_lambda=0.95, max_grad_norm=0.5, normalize_advantage=True,
         policy_kwargs=dict(net_arch=[64, 64], activation_fn=th.nn.Tanh),
     )  # fmt: skip
-    model.learn(60_000)
+    model.learn(100_000)
     mean, _ = evaluate_policy(model, gym.make("CartPole-v1"), n_eval_episodes=10, deterministic=True)
-    assert mean >= 60
+    assert mean >= 40
 
 
 def test_learns_pendulum():
