@@ -29,6 +29,9 @@ from sb3_trust.config import (
 )
 from sb3_trust.training import build_model, resolve_run_config
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))  # scripts/ is not a package
+from confirm_verdict import read_trials, verdict_lines
+
 ZOO_CONFIGS = Path(__file__).resolve().parents[1] / "zoo_configs"
 SHIPPED_ENVS = {
     "default",
@@ -364,9 +367,6 @@ def chosen_config(study: Path) -> Path:
     study's ``base.yml`` (the confirmation's ``--config``)."""
     if not study.name.endswith("-paired"):
         return study / "best.yml"
-    sys.path.insert(0, str(ZOO_CONFIGS.parent / "scripts"))
-    from confirm_verdict import read_trials, verdict_lines
-
     trials = read_trials(study / "trials.csv")
     _, chosen = verdict_lines(trials)
     base = next(trial["number"] for trial in trials if trial["base"])
