@@ -330,6 +330,52 @@ def test_sde_rollout_sampler_gives_sb3s_gsde_actions(squash_output: bool, n_envs
         previous = actions
 
 
+@pytest.mark.parametrize("algo", [PPO, TRPO])
+@pytest.mark.parametrize(("env_id", "use_sde"), [("Pendulum-v1", True), ("CartPole-v1", False)])
+def test_stored_log_probs_are_the_behaviours_when_statistics_change(algo: type, env_id: str, use_sde: bool):
+    # gSDE's NumPy sampler and the categorical torch sampler leave the log-probabilities to the batched pass at
+    # the rollout's end, after which the in-model statistics change. The stored ones must be the behaviour's
+    # (the policy before the update: PPO's ratio and TRPO's surrogate divide by them) and the stored values the
+    # updated policy's (training starts from it). Before this was fixed gSDE stored the updated policy's
+    # log-probabilities, hundreds of nats away from the behaviour's after a first rollout of raw observations,
+    # and PPO's gradients overflowed to NaN in its first update (Walker2d-v5, lr 1.8e-3, log_std_init 0.6).
+    def make() -> Any:
+        kwargs = dict(normalize_observations=True)
+        return algo("MlpPolicy", env_id, n_steps=256, use_sde=use_sde, seed=0, policy_kwargs=kwargs)
+
+    class Check(BaseCallback):
+        """At the first rollout's end: ``behaviour`` is the policy that collected it (the initial parameters and
+        statistics: mean 0, variance 1)."""
+
+        def __init__(self, behaviour: Any) -> None:
+            super().__init__()
+            self.behaviour = behaviour
+
+        def _on_rollout_end(self) -> None:
+            buffer = self.model.rollout_buffer
+            obs = th.as_tensor(buffer.observations.reshape(-1, *buffer.observations.shape[2:]))
+            actions = th.as_tensor(buffer.actions.reshape(len(obs), -1))
+            if not use_sde:
+                actions = actions.flatten()
+            with th.no_grad():
+                _, behaviour, _ = self.behaviour.evaluate_actions(obs, actions)
+                updated_values, updated, _ = self.model.policy.evaluate_actions(obs, actions)
+            np.testing.assert_allclose(buffer.log_probs.flatten(), behaviour.numpy(), rtol=1e-5, atol=1e-5)
+            np.testing.assert_allclose(buffer.values.flatten(), updated_values.flatten().numpy(), rtol=1e-5, atol=1e-5)
+            self.largest_change = float((updated - behaviour).abs().max())  # the statistics did move them
+
+        def _on_step(self) -> bool:
+            return True
+
+    model, behaviour = make(), make().policy
+    behaviour.load_state_dict(model.policy.state_dict())
+    check = Check(behaviour)
+    model.learn(256, callback=check)
+    # far beyond the comparison's 1e-5 tolerance, so it tells the two apart (measured: CartPole 1.4e-3, its
+    # near-uniform initial logits; Pendulum's gSDE more)
+    assert check.largest_change > 1e-3
+
+
 def test_gsde_structures_the_numpy_sampler_does_not_cover_sample_through_torch():
     # a features extractor of its own class (a subclass of flattening: it may compute something else)
     # and a distribution subclass are not what SdeRolloutSampler computes: the torch sampler draws their actions

@@ -476,10 +476,18 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
         them step by step as SB3 does, or knew the log-probabilities beforehand), bootstrapping, GAE."""
         policy = self.policy
         each_step = sampler if isinstance(sampler, _PolicyEachStep) else None
+        log_probs = getattr(sampler, "log_probs", None)
         if isinstance(policy, TrustActorCriticPolicy):
             if each_step is None:
+                if log_probs is None and policy.obs_normalizer is not None:
+                    # the behaviour's log-probabilities, which PPO's ratio and TRPO's surrogate divide by: the
+                    # statistics the actions were drawn with (the diagonal Gaussian's sampler knew them from its
+                    # noise). After the update they can be far off: in the first rollout, drawn from raw
+                    # observations, gSDE's latent-scaled noise became actions hundreds of standard deviations
+                    # from the updated policy's mean, and PPO's gradients overflowed (NaN) in its first update.
+                    log_probs = self._rollout_log_probs(buffer)
                 # Statistics change only here, between collection and training, so that the policy that
-                # training starts from is exactly the one whose values and log-probabilities are stored below.
+                # training starts from is exactly the one whose values are stored below.
                 policy.update_normalization(buffer.observations)
             else:
                 # the stored values and log-probabilities came from the policy's own calls during collection,
@@ -496,7 +504,7 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
             truncation_values = np.asarray(each_step.truncation_values, dtype=np.float32)
         else:
             last_values, truncation_values = self._batched_values(
-                buffer, last_obs, [o for _, _, o in truncated_final_obs], getattr(sampler, "log_probs", None)
+                buffer, last_obs, [o for _, _, o in truncated_final_obs], log_probs
             )
         # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
         for (step, idx, _), value in zip(truncated_final_obs, truncation_values, strict=True):
@@ -549,6 +557,20 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
         extra = _concatenate_rows([_as_rows(o, rollout_obs) for o in [last_obs, *final_obs]])
         extra_values = values_of(extra)
         return extra_values[: buffer.n_envs], extra_values[buffer.n_envs :]
+
+    def _rollout_log_probs(self, buffer: RolloutBuffer) -> np.ndarray:
+        """The log-probabilities of the rollout's actions under the policy as it is now, in batched passes."""
+        rollout_obs = _flat_rows(buffer.observations)
+        n_rows = buffer.buffer_size * buffer.n_envs
+        actions = self._actions_tensor(buffer.actions.reshape(n_rows, *buffer.actions.shape[2:]))
+        log_probs = np.empty(n_rows, dtype=np.float32)
+        chunk = _chunk_rows(rollout_obs)
+        with th.no_grad():
+            for start in range(0, n_rows, chunk):
+                rows = _rows_of(rollout_obs, start, start + chunk, self.device)
+                _, chunk_log_prob, _ = self.policy.evaluate_actions(rows, actions[start : start + chunk])
+                log_probs[start : start + chunk] = chunk_log_prob.cpu().numpy()
+        return log_probs
 
     def _scale_rewards(
         self, policy: TrustActorCriticPolicy, rewards: np.ndarray, episode_starts: np.ndarray, last_dones: np.ndarray
