@@ -171,24 +171,23 @@ FetchReach-v4:
   batch_size: 256
   gamma: 0.95
 
-# From the manipulation preset, with a longer budget (pushing is much harder than reaching).
-# Measured (one seed, short budget: 100k takes about 4.5 min here; not converged): return -45.0 +/- 15.0 over 10
-#   deterministic episodes, success rate 0.10 after 50k steps, 127 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env FetchPush-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
-#   Not learning yet: a policy that never moves scores the same 0.10 (-45.0 +/- 15.0) on these evaluation
-#   seeds (one of the ten episodes starts with the object at the goal).
-FetchPush-v4:
+# The pushing entries: the manipulation preset with the specification's advice for manipulation (more
+# environments, larger batches: 16 environments, rollouts of 16 x 128 steps, minibatches of 512) and gamma 0.98,
+# at the benchmark's budget of 1M steps. Not learning to push in the exploration (seed 0, 2026-12-24, commit
+# 760bc10, 20 deterministic episodes): on FetchPushDense-v4 after 1M steps (1,480 s of training, two study
+# workers beside it) -8.34 +/- 3.27, success rate 0.10, where a policy that never moves scored -8.3 +/- 3.4 and
+# 0.10 on the first 10 of these episodes; training episodes' success rate 0.06-0.08 throughout. The FetchReach-v4
+# entry's configuration scored -8.33 +/- 3.26 and 0.10 after 500k steps.
+#   sb3-trust train --algo ppo --env FetchPushDense-v4 --config zoo_configs/ppo.yml --seed 0 --n-eval-episodes 20
+# The sparse FetchPush-v4 takes the same configuration (not explored on its own). The benchmark's 5 seeds, beside
+# the never-moves reference: docs/benchmark.md.
+FetchPushDense-v4: &pushing
   <<: *manipulation
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1e6
+  n_envs: 16
+  n_steps: 128
+  batch_size: 512
+  gamma: 0.98
 
-# From the manipulation preset, the dense-reward FetchPush (minus the object's distance to the goal at each
-# step), with FetchPush-v4's budget.
-# Measured (one seed, short budget; not converged): return -8.3 +/- 3.4 over 10 deterministic episodes, success
-#   rate 0.10 after 50k steps, 541 s of training on a 2-core machine shared with 3 other processes (2026-12-23):
-#   sb3-trust train --algo ppo --env FetchPushDense-v4 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 50000
-#   (evaluated by sb3-trust eval MODEL --n-episodes 10 --seed 10000, the final evaluation's environment seed).
-#   Not learning yet: a policy that never moves scores the same (-8.3 +/- 3.4, success rate 0.10) on these
-#   episodes.
-FetchPushDense-v4:
-  <<: *manipulation
-  n_timesteps: !!float 2e6
+FetchPush-v4:
+  <<: *pushing
