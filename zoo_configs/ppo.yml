@@ -116,13 +116,36 @@ Hopper-v5:
   <<: *locomotion
   n_timesteps: !!float 1e6
 
-# From the locomotion preset.
-# Measured (one seed, short budget; not converged): return 439.6 +/- 2.9 over 10
-#   deterministic episodes after 100k steps, 84 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env Walker2d-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
+# RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml Walker2d-v4: SB3's 64-64 Tanh network),
+# kept by the 1M-step study (issue 16), docs/studies/ppo-Walker2d-v5-1m/. SB3's PPO defaults where RL Zoo's entry
+# names nothing, as the benchmark's rl-zoo entry trains it.
+#   The study: scripts/tune_mujoco.sh ppo:Walker2d-v5:1m, i.e. sb3-trust tune --algo ppo --env Walker2d-v5
+#   --config docs/studies/ppo-Walker2d-v5-1m/base.yml --n-trials 20 --max-trials 20 --n-timesteps 1000000
+#   --objective last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1
+#   --output docs/studies/ppo-Walker2d-v5-1m, two workers (task search, TPE, median pruner): 1M steps on one
+#   seed per trial (seeds 0-19), scored by the last of 5 deterministic evaluations of 10 episodes. This entry
+#   (trial 0): 3715.3; the next, trials 13 and 15 (rollouts of 1024 and 512 steps, log_std_init about -2.2, a
+#   linear learning-rate schedule): 998.5 and 992.4. 13 trials complete, 7 pruned. 2026-12-24, 08:07-08:40,
+#   commit a45554a. No paired confirmation: the best sampled point scored a quarter of this entry's, a gap no
+#   seed's luck closes (the confirmations of the other studies moved points by at most about 1,300).
+# It replaces the locomotion preset's entry, which never ran at 1M steps.
 Walker2d-v5:
-  <<: *locomotion
+  normalize: true
+  n_envs: 1
   n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 5.05041e-5
+  n_steps: 512
+  batch_size: 32
+  n_epochs: 20
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.1
+  normalize_advantage: minibatch
+  ent_coef: 0.000585045
+  vf_coef: 0.871923
+  max_grad_norm: 1
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return -1.4 +/- 10.4 over 10
