@@ -657,3 +657,58 @@ a903545b3cca:
     non_finite: raise
     stats_window_size: 100
     policy_kwargs: dict(normalize_observations=True, normalize_rewards=True)
+442ceee938b7:
+  algo: ppo
+  env: FetchPush-v4
+  entry: never-moves
+  source: zero actions, no training
+  entry_as_given:
+    actions: zeros
+    training: none
+  resolved:
+    actions: zeros
+    env_wrapper: null
+    rollout: 2048
+dadc4c643fdf:
+  algo: ppo
+  env: FetchPush-v4
+  entry: sb3-trust
+  source: zoo_configs/ppo.yml FetchPush-v4
+  entry_as_given:
+    normalize: true
+    n_timesteps: 1000000.0
+    policy: MultiInputPolicy
+    learning_rate: 0.0003
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.2
+    n_epochs: 10
+    n_envs: 16
+    n_steps: 128
+    batch_size: 512
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 16
+    policy: MultiInputPolicy
+    learning_rate: 0.0003
+    n_steps: 128
+    batch_size: 512
+    n_epochs: 10
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.2
+    clip_range_vf: null
+    normalize_advantage: true
+    ent_coef: 0.01
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True)
