@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from gymnasium import spaces
+from torch import nn
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 
@@ -25,6 +26,7 @@ from bench_mujoco import (
     read_header,
 )
 from confirm_verdict import verdict_lines
+from sb3_reference_run import sb3_arguments
 from study_top import top_points
 
 
@@ -191,3 +193,25 @@ def test_a_manipulation_env_lists_only_the_algorithms_with_runs():
     assert listed_algos("Walker2d-v5", records) == ["trpo", "ppo"]
     assert listed_algos("FetchReach-v4", records) == ["ppo"]
     assert listed_algos("FetchPush-v4", records) == ["trpo", "ppo"]
+
+
+def test_sb3_reference_run_passes_sb3_equivalents_and_refuses_the_rest():
+    # a study's base.yml as the benchmark writes it: sb3-trust-only keys at SB3's behaviour are dropped, the
+    # entry's own keys go to SB3's PPO, policy_kwargs are parsed (nn.ReLU is a class); a per-rollout advantage
+    # normalization has no SB3 equivalent
+    entry = {
+        "learning_rate": 9.8e-5, "n_steps": 512, "normalize_advantage": "minibatch", "desired_kl": None,
+        "critic_learning_rate": None, "normalize": True, "n_envs": 1, "policy": "MlpPolicy", "n_timesteps": 1e6,
+        "policy_kwargs": "dict(activation_fn=nn.ReLU, net_arch=dict(pi=[256, 256], vf=[256, 256]))",
+    }  # fmt: skip
+    arguments = sb3_arguments(entry)
+    assert arguments == {
+        "learning_rate": 9.8e-5,
+        "n_steps": 512,
+        "policy_kwargs": {
+            "activation_fn": nn.ReLU,
+            "net_arch": {"pi": [256, 256], "vf": [256, 256]},
+        },
+    }
+    with pytest.raises(ValueError, match="normalize_advantage='rollout' has no SB3 equivalent"):
+        sb3_arguments({**entry, "normalize_advantage": "rollout"})
