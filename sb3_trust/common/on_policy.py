@@ -477,17 +477,20 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
         policy = self.policy
         each_step = sampler if isinstance(sampler, _PolicyEachStep) else None
         log_probs = getattr(sampler, "log_probs", None)
+        rollout_values = None
+        if each_step is None and log_probs is None:
+            # The behaviour's log-probabilities, which PPO's ratio and TRPO's surrogate divide by: evaluated
+            # before the statistics change below, with those the actions were drawn with (the diagonal
+            # Gaussian's sampler knew them from its noise). After the update they can be far off: in a first
+            # rollout drawn from raw observations gSDE's latent-scaled noise put actions hundreds of standard
+            # deviations from the updated mean, and PPO's gradients overflowed (NaN) in its first update.
+            rollout_values, log_probs = self._evaluated_rollout(buffer)
         if isinstance(policy, TrustActorCriticPolicy):
             if each_step is None:
-                if log_probs is None and policy.obs_normalizer is not None:
-                    # the behaviour's log-probabilities, which PPO's ratio and TRPO's surrogate divide by: the
-                    # statistics the actions were drawn with (the diagonal Gaussian's sampler knew them from its
-                    # noise). After the update they can be far off: in the first rollout, drawn from raw
-                    # observations, gSDE's latent-scaled noise became actions hundreds of standard deviations
-                    # from the updated policy's mean, and PPO's gradients overflowed (NaN) in its first update.
-                    log_probs = self._rollout_log_probs(buffer)
                 # Statistics change only here, between collection and training, so that the policy that
                 # training starts from is exactly the one whose values are stored below.
+                if policy.obs_normalizer is not None:
+                    rollout_values = None  # the updated critic's, computed below
                 policy.update_normalization(buffer.observations)
             else:
                 # the stored values and log-probabilities came from the policy's own calls during collection,
@@ -503,8 +506,10 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
             last_values = each_step.last_values(last_obs)
             truncation_values = np.asarray(each_step.truncation_values, dtype=np.float32)
         else:
+            assert log_probs is not None  # the sampler's, or evaluated above
+            buffer.log_probs[:] = log_probs.reshape(buffer.log_probs.shape)
             last_values, truncation_values = self._batched_values(
-                buffer, last_obs, [o for _, _, o in truncated_final_obs], log_probs
+                buffer, last_obs, [o for _, _, o in truncated_final_obs], rollout_values
             )
         # Time-limit truncation: bootstrap with the value of the final observation (SB3 issue #633)
         for (step, idx, _), value in zip(truncated_final_obs, truncation_values, strict=True):
@@ -520,57 +525,51 @@ class TrustOnPolicyAlgorithm(SafeLoadMixin, OnPolicyAlgorithm):
             self.gae_lambda,
         )
 
+    def _evaluated_rollout(self, buffer: RolloutBuffer) -> tuple[np.ndarray, np.ndarray]:
+        """The values of the rollout's observations and the log-probabilities of its actions under the policy as
+        it is now: batched ``evaluate_actions`` passes."""
+        rollout_obs = _flat_rows(buffer.observations)
+        n_rows = buffer.buffer_size * buffer.n_envs
+        actions = self._actions_tensor(buffer.actions.reshape(n_rows, *buffer.actions.shape[2:]))
+        values, log_probs = np.empty(n_rows, dtype=np.float32), np.empty(n_rows, dtype=np.float32)
+        chunk = _chunk_rows(rollout_obs)
+        with th.no_grad():
+            for start in range(0, n_rows, chunk):
+                rows = _rows_of(rollout_obs, start, start + chunk, self.device)
+                chunk_values, chunk_log_prob, _ = self.policy.evaluate_actions(rows, actions[start : start + chunk])
+                values[start : start + chunk] = chunk_values.flatten().cpu().numpy()
+                log_probs[start : start + chunk] = chunk_log_prob.cpu().numpy()
+        return values, log_probs
+
     def _batched_values(
-        self, buffer: RolloutBuffer, last_obs: Any, final_obs: list[Any], log_probs: np.ndarray | None
+        self, buffer: RolloutBuffer, last_obs: Any, final_obs: list[Any], rollout_values: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Batched passes over every observation whose value is needed: the rollout's (its values, into the
-        buffer, and its log-probabilities unless ``log_probs`` has them), each environment's last observation
-        and the final observations of time-limit truncations. Returns the last two's values."""
+        """Batched critic passes over every observation whose value is needed: the rollout's (into the buffer,
+        unless ``rollout_values`` has them), each environment's last observation and the final observations of
+        time-limit truncations. Returns the last two's values."""
         policy = self.policy
         fast = self.plain_actor_critic()
         rollout_obs = _flat_rows(buffer.observations)
-        n_rows = buffer.buffer_size * buffer.n_envs
-        actions = None
-        if log_probs is None:
-            actions = self._actions_tensor(buffer.actions.reshape(n_rows, *buffer.actions.shape[2:]))
-        evaluated_log_probs = np.empty(n_rows, dtype=np.float32)
 
-        def values_of(obs: np.ndarray | dict[str, np.ndarray], with_log_probs: bool = False) -> np.ndarray:
+        def values_of(obs: np.ndarray | dict[str, np.ndarray]) -> np.ndarray:
             n, chunk = _observation_rows(obs), _chunk_rows(obs)
             values = np.empty(n, dtype=np.float32)
             with th.no_grad():
                 for start in range(0, n, chunk):
                     rows = _rows_of(obs, start, start + chunk, self.device)
-                    if with_log_probs:
-                        assert actions is not None
-                        chunk_values, chunk_log_prob, _ = policy.evaluate_actions(rows, actions[start : start + chunk])
-                        evaluated_log_probs[start : start + chunk] = chunk_log_prob.cpu().numpy()
-                    elif fast is not None:  # the critic's closed-form pass: no module-call overhead
+                    if fast is not None:  # the critic's closed-form pass: no module-call overhead
                         chunk_values = fast.forward(fast.inputs(rows), actor=False).values
                     else:
                         chunk_values = policy.predict_values(rows)
                     values[start : start + chunk] = chunk_values.flatten().cpu().numpy()
             return values
 
-        buffer.values[:] = values_of(rollout_obs, with_log_probs=log_probs is None).reshape(buffer.values.shape)
-        buffer.log_probs[:] = (evaluated_log_probs if log_probs is None else log_probs).reshape(buffer.log_probs.shape)
+        if rollout_values is None:
+            rollout_values = values_of(rollout_obs)
+        buffer.values[:] = rollout_values.reshape(buffer.values.shape)
         extra = _concatenate_rows([_as_rows(o, rollout_obs) for o in [last_obs, *final_obs]])
         extra_values = values_of(extra)
         return extra_values[: buffer.n_envs], extra_values[buffer.n_envs :]
-
-    def _rollout_log_probs(self, buffer: RolloutBuffer) -> np.ndarray:
-        """The log-probabilities of the rollout's actions under the policy as it is now, in batched passes."""
-        rollout_obs = _flat_rows(buffer.observations)
-        n_rows = buffer.buffer_size * buffer.n_envs
-        actions = self._actions_tensor(buffer.actions.reshape(n_rows, *buffer.actions.shape[2:]))
-        log_probs = np.empty(n_rows, dtype=np.float32)
-        chunk = _chunk_rows(rollout_obs)
-        with th.no_grad():
-            for start in range(0, n_rows, chunk):
-                rows = _rows_of(rollout_obs, start, start + chunk, self.device)
-                _, chunk_log_prob, _ = self.policy.evaluate_actions(rows, actions[start : start + chunk])
-                log_probs[start : start + chunk] = chunk_log_prob.cpu().numpy()
-        return log_probs
 
     def _scale_rewards(
         self, policy: TrustActorCriticPolicy, rewards: np.ndarray, episode_starts: np.ndarray, last_dones: np.ndarray
