@@ -25,7 +25,7 @@ from bench_mujoco import (
     listed_algos,
     read_header,
 )
-from confirm_verdict import verdict_lines
+from confirm_verdict import candidate_trial, verdict_lines
 from sb3_reference_run import sb3_arguments
 from study_top import top_points
 
@@ -122,8 +122,8 @@ def test_study_top_points_are_the_best_complete_sampled_trials(tmp_path: Path):
 def _confirmation(*finals: list[float], seeds: list[list[int]] | None = None) -> list[dict[str, object]]:
     same = [[1000, 1001, 1002]] * len(finals)
     return [
-        {"number": number, "base": number == 0, "seeds": (seeds or same)[number], "finals": values}
-        for number, values in enumerate(finals)
+        {"number": n, "label": str(n), "base": n == 0, "seeds": (seeds or same)[n], "finals": values}
+        for n, values in enumerate(finals)
     ]
 
 
@@ -133,17 +133,44 @@ def test_confirm_verdict_keeps_the_base_unless_a_paired_interval_lies_above_0():
     has mean -100), so its interval contains 0 and it is passed over even though its mean is the highest."""
     trials = _confirmation([1000.0, 2000.0, 3000.0], [1100.0, 2200.0, 3300.0], [900.0, 2200.0, 5000.0])
     lines, chosen = verdict_lines(trials)
-    assert chosen == 1
+    assert chosen == "1"
     assert "1 | 2200.0 | +200.0 | [+100.0, +300.0]" in lines
     assert lines[-1] == "entry: trial 1"
     # no point clears the base: the base is the entry
     lines, chosen = verdict_lines(_confirmation([1000.0, 2000.0, 3000.0], [900.0, 2200.0, 5000.0]))
-    assert (chosen, lines[-1]) == (0, "entry: trial 0 (the base: no sampled point's interval lies above 0)")
+    assert (chosen, lines[-1]) == ("0", "entry: trial 0 (the base: no sampled point's interval lies above 0)")
     # trials of different seeds (confirmations before --same-seeds): unpaired, no verdict
     seeds = [[1000, 1001, 1002], [1003, 1004, 1005]]
     lines, chosen = verdict_lines(_confirmation([1000.0, 2000.0, 3000.0], [1100.0, 2200.0, 3300.0], seeds=seeds))
     assert chosen is None
     assert "1 | 2200.0 | +200.0 | n/a" in lines
+
+
+def test_confirm_verdict_sets_another_studys_base_beside_the_sampled_points(tmp_path):
+    """``--candidate``: the base trial of a one-trial study on the same seeds joins as a sampled point under the same
+    rule. Its finals 1100, 2200, 3300 against the base's 1000, 2000, 3000: differences +100, +200, +300, interval
+    [+100, +300] above 0, so it is the entry, named by its folder; the study's own point (900, 2200, 5000: one seed
+    lost) is passed over."""
+    header = "number,value,user_attrs_base,user_attrs_seeds,user_attrs_final_returns,state"
+    folder = tmp_path / "ppo-Hopper-v5-1m-preset"
+    folder.mkdir()
+    (folder / "trials.csv").write_text(
+        header + '\n0,3300.0,True,"[1000, 1001, 1002]","{""Hopper-v5"": [1100.0, 2200.0, 3300.0]}",COMPLETE\n',
+        encoding="utf-8",
+    )
+    candidate = candidate_trial(folder)
+    assert (candidate["label"], candidate["base"], candidate["finals"]) == (
+        "ppo-Hopper-v5-1m-preset trial 0",
+        False,
+        [1100.0, 2200.0, 3300.0],
+    )
+    lines, chosen = verdict_lines([*_confirmation([1000.0, 2000.0, 3000.0], [900.0, 2200.0, 5000.0]), candidate])
+    assert chosen == "ppo-Hopper-v5-1m-preset trial 0"
+    assert "ppo-Hopper-v5-1m-preset trial 0 | 2200.0 | +200.0 | [+100.0, +300.0]" in lines
+    # a study whose base did not complete has no candidate to give
+    (folder / "trials.csv").write_text(header + "\n0,,True,,,FAIL\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="no complete base trial"):
+        candidate_trial(folder)
 
 
 def _summary(entry: str, config: str, finals: list[float]) -> EntrySummary:

@@ -370,7 +370,7 @@ def chosen_config(study: Path) -> Path:
         return study / "best.yml"
     trials = read_trials(study / "trials.csv")
     _, chosen = verdict_lines(trials)
-    base = next(trial["number"] for trial in trials if trial["base"])
+    base = next(trial["label"] for trial in trials if trial["base"])
     if chosen == base:
         return study.parent / study.name.removesuffix("-paired") / "base.yml"
     assert (study / "best.yml").read_text().startswith(f"# Best trial ({chosen}, "), "the verdict is not the best"
