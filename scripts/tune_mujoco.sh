@@ -30,10 +30,18 @@
 #   points, each on the same 5 seeds (2000-2004, `sb3-trust tune --same-seeds`), so that they differ by their
 #   hyperparameters alone. scripts/confirm_verdict.py gives the entry: a sampled point replaces RL Zoo's only if
 #   the 95% bootstrap interval of its paired differences lies above 0.
+# <algo>:<env>:1m-preset: a configuration the 1M-step study cannot sample (its network and normalization are fixed
+#   to RL Zoo's): the PPO entry zoo_configs/ppo.yml shipped before the study, the locomotion preset under sb3-trust's
+#   PPO defaults (256-256 Tanh, orthogonal initialization, advantages normalized over the rollout, ent_coef 0.01;
+#   on Ant-v5 without the contact forces, as the study's base), kept in docs/studies/<algo>-<env>-1m-preset/base.yml
+#   and trained as one trial on the paired confirmation's seeds (2000-2004), unpruned. The paired confirmation's
+#   verdict takes it as a candidate beside the sampled points (confirm_verdict.py --candidate), under the same rule.
+#   PPO Hopper-v5's ran on 2026-12-24 with --config zoo_configs/ppo.yml at commit 3bd4b4d (the same entry).
 #
 #   nohup scripts/tune_mujoco.sh > tune_mujoco.log 2>&1 &      # the 1M-step studies and confirmations, in order
 #   scripts/tune_mujoco.sh trpo:Hopper-v5 ppo:Hopper-v5:1m      # some
 #   JOBS=1 scripts/tune_mujoco.sh trpo:Walker2d-v5:1m           # one worker (default 2)
+#   scripts/tune_mujoco.sh ppo:Ant-v5:1m-preset                 # before ppo:Ant-v5:1m-paired: then its candidate
 set -uo pipefail
 cd "$(dirname "$0")/.."
 studies=("$@")
@@ -50,6 +58,16 @@ for study in "${studies[@]}"; do
   algo=${study%%:*} rest=${study#*:}
   env=${rest%%:*} kind=${rest#"$env"}
   output="docs/studies/$algo-$env"
+  if [ "$kind" = ":1m-preset" ]; then
+    output="$output-1m-preset"
+    [ -f "$output/base.yml" ] || { echo "$output/base.yml: the candidate's configuration is missing" >&2; exit 1; }
+    echo "$(date -u +%FT%TZ) start $algo $env 1M preset"
+    sb3-trust tune --algo "$algo" --env "$env" --config "$output/base.yml" --n-trials 1 --max-trials 1 "${at_1m[@]}" \
+      --n-seeds 5 --seed 2000 --same-seeds --pruner none --n-jobs 1 --output "$output" --no-progress-bar
+    status=$?
+    echo "$(date -u +%FT%TZ) end $algo $env 1M preset (exit $status)"
+    continue
+  fi
   if [ "$kind" = ":1m-confirm" ] || [ "$kind" = ":1m-paired" ]; then
     study_dir="$output-1m" output="$output-1m-${kind#:1m-}"
     if [ "$kind" = ":1m-confirm" ]; then seeds=(--n-seeds 3 --seed 1000); else seeds=(--n-seeds 5 --seed 2000 --same-seeds); fi
@@ -62,7 +80,9 @@ for study in "${studies[@]}"; do
       --n-jobs "${JOBS:-2}" --output "$output" --no-progress-bar
     status=$?
     echo "$(date -u +%FT%TZ) end $algo $env 1M ${kind#:1m-} (exit $status)"
-    [ "$kind" = ":1m-paired" ] && python scripts/confirm_verdict.py "$output"
+    candidates=()
+    [ -f "$study_dir-preset/trials.csv" ] && candidates=(--candidate "$study_dir-preset")
+    [ "$kind" = ":1m-paired" ] && python scripts/confirm_verdict.py "$output" ${candidates[@]+"${candidates[@]}"}
     continue
   fi
   if [ "$kind" = ":1m" ]; then
