@@ -30,7 +30,7 @@ from sb3_trust.config import (
 from sb3_trust.training import build_model, resolve_run_config
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))  # scripts/ is not a package
-from confirm_verdict import read_trials, verdict_lines
+from confirm_verdict import candidate_trial, read_trials, verdict_lines
 
 ZOO_CONFIGS = Path(__file__).resolve().parents[1] / "zoo_configs"
 SHIPPED_ENVS = {
@@ -364,15 +364,21 @@ TUNED_ENTRIES = [
 
 def chosen_config(study: Path) -> Path:
     """The config a study chose: its ``best.yml``; for a paired confirmation the point of its verdict
-    (``scripts/confirm_verdict.py``): the best trial's ``best.yml`` if a sampled point won, else the base, the 1M-step
-    study's ``base.yml`` (the confirmation's ``--config``)."""
+    (``scripts/confirm_verdict.py``, with the ``-preset`` study beside it as a candidate where there is one, as
+    ``scripts/tune_mujoco.sh`` runs it): the best trial's ``best.yml`` if a sampled point won, the candidate's
+    ``base.yml`` if it did, else the base, the 1M-step study's ``base.yml`` (the confirmation's ``--config``)."""
     if not study.name.endswith("-paired"):
         return study / "best.yml"
     trials = read_trials(study / "trials.csv")
+    preset = study.parent / f"{study.name.removesuffix('-paired')}-preset"
+    if (preset / "trials.csv").is_file():
+        trials.append(candidate_trial(preset))
     _, chosen = verdict_lines(trials)
     base = next(trial["label"] for trial in trials if trial["base"])
     if chosen == base:
         return study.parent / study.name.removesuffix("-paired") / "base.yml"
+    if chosen == f"{preset.name} trial 0":
+        return preset / "base.yml"
     assert (study / "best.yml").read_text().startswith(f"# Best trial ({chosen}, "), "the verdict is not the best"
     return study / "best.yml"
 
