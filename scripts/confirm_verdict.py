@@ -92,7 +92,7 @@ def verdict_lines(trials: list[dict[str, object]]) -> tuple[list[str], str | Non
         lines.append("the trials trained different seeds: no paired verdict")
         return lines, None
     lines.append(
-        f"entry: trial {chosen}"
+        f"entry: {'trial ' if chosen.isdigit() else ''}{chosen}"
         + (" (the base: no sampled point's interval lies above 0)" if chosen == base["label"] else "")
     )
     return lines, chosen

@@ -167,6 +167,7 @@ def test_confirm_verdict_sets_another_studys_base_beside_the_sampled_points(tmp_
     lines, chosen = verdict_lines([*_confirmation([1000.0, 2000.0, 3000.0], [900.0, 2200.0, 5000.0]), candidate])
     assert chosen == "ppo-Hopper-v5-1m-preset trial 0"
     assert "ppo-Hopper-v5-1m-preset trial 0 | 2200.0 | +200.0 | [+100.0, +300.0]" in lines
+    assert lines[-1] == "entry: ppo-Hopper-v5-1m-preset trial 0"
     # a study whose base did not complete has no candidate to give
     (folder / "trials.csv").write_text(header + "\n0,,True,,,FAIL\n", encoding="utf-8")
     with pytest.raises(ValueError, match="no complete base trial"):

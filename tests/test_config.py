@@ -354,6 +354,7 @@ def test_a_wrapper_ended_episode_is_reported_even_if_the_env_reuses_its_info_dic
 # (scripts/tune_mujoco.sh, docs/results.md)
 TUNED_ENTRIES = [
     ("ppo", "HalfCheetah-v5", "ppo-HalfCheetah-v5-1m-paired"),
+    ("ppo", "Hopper-v5", "ppo-Hopper-v5-1m-paired"),
     ("ppo", "Walker2d-v5", "ppo-Walker2d-v5-1m"),
     ("trpo", "Ant-v5", "trpo-Ant-v5-1m-paired"),
     ("trpo", "HalfCheetah-v5", "trpo-HalfCheetah-v5-1m-paired"),

@@ -108,13 +108,38 @@ HalfCheetah-v5:
   max_grad_norm: 0.8
   policy_kwargs: "dict(log_std_init=-2, ortho_init=False, activation_fn=nn.ReLU, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
 
-# From the locomotion preset.
-# Measured (one seed, short budget; not converged): return 2611.5 +/- 4.8 over 10
-#   deterministic episodes after 100k steps, 86 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env Hopper-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
+# The locomotion preset under sb3-trust's PPO defaults (its separate 256-256 Tanh actor and critic, orthogonal
+# initialization, advantages normalized over the rollout, ent_coef 0.01), the entry shipped before the 1M-step study
+# (issue 16), kept by the study's paired confirmation, docs/studies/ppo-Hopper-v5-1m-paired/, where it ran as a
+# candidate beside RL Zoo's point and the study's two best, docs/studies/ppo-Hopper-v5-1m-preset/.
+#   The study: scripts/tune_mujoco.sh ppo:Hopper-v5:1m, i.e. sb3-trust tune --algo ppo --env Hopper-v5
+#   --config docs/studies/ppo-Hopper-v5-1m/base.yml --n-trials 20 --max-trials 20 --n-timesteps 1000000
+#   --objective last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1
+#   --output docs/studies/ppo-Hopper-v5-1m, two workers (task search from RL Zoo's point, TPE, median pruner): 1M
+#   steps on one seed per trial (seeds 0-19), the last of 5 evaluations of 10 episodes. RL Zoo's point (trial 0,
+#   ReLU 256-256, log_std_init -2) 188.5; the best, trials 10 and 6, 1017.6 and 1013.2: every complete trial at or
+#   below about 1,000, a hopper standing still. 11 complete, 9 pruned. 2026-12-24, 09:18-10:04, commit a88817d.
+#   The paired confirmation, scripts/tune_mujoco.sh ppo:Hopper-v5:1m-preset ppo:Hopper-v5:1m-paired (each point on
+#   seeds 2000-2004, unpruned, the mean of the last evaluations; 2026-12-24, 10:58-12:03, commit 3bd4b4d;
+#   scripts/confirm_verdict.py docs/studies/ppo-Hopper-v5-1m-paired
+#   --candidate docs/studies/ppo-Hopper-v5-1m-preset):
+#   RL Zoo's point 950.9, trials 10 and 6's points 483.4 and 1005.4, this entry 3448.6 (3351.2 to 3546.9); minus
+#   RL Zoo's point, paired: -467.6 [-513.8, -411.8], +54.5 [-15.5, +134.3], +2497.7 [+2397.9, +2620.4].
 Hopper-v5:
-  <<: *locomotion
+  normalize: true
+  n_envs: 1
   n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: !!float 1e-4
+  n_steps: 2048
+  batch_size: 64
+  n_epochs: 15
+  gamma: 0.995
+  gae_lambda: 0.97
+  clip_range: 0.2
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 0.5
 
 # RL Zoo's tuned hyperparameters (rl-baselines3-zoo hyperparams/ppo.yml Walker2d-v4: SB3's 64-64 Tanh network),
 # kept by the 1M-step study (issue 16), docs/studies/ppo-Walker2d-v5-1m/. SB3's PPO defaults where RL Zoo's entry
