@@ -712,3 +712,49 @@ dadc4c643fdf:
     non_finite: raise
     stats_window_size: 100
     policy_kwargs: dict(normalize_observations=True, normalize_rewards=True)
+ef71977dd003:
+  algo: ppo
+  env: Hopper-v5
+  entry: sb3-trust
+  source: zoo_configs/ppo.yml Hopper-v5
+  entry_as_given:
+    normalize: true
+    n_envs: 1
+    n_timesteps: 1000000.0
+    policy: MlpPolicy
+    learning_rate: 0.0001
+    n_steps: 2048
+    batch_size: 64
+    n_epochs: 15
+    gamma: 0.995
+    gae_lambda: 0.97
+    clip_range: 0.2
+    ent_coef: 0.01
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 1
+    policy: MlpPolicy
+    learning_rate: 0.0001
+    n_steps: 2048
+    batch_size: 64
+    n_epochs: 15
+    gamma: 0.995
+    gae_lambda: 0.97
+    clip_range: 0.2
+    clip_range_vf: null
+    normalize_advantage: true
+    ent_coef: 0.01
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True)
