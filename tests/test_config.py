@@ -356,6 +356,7 @@ TUNED_ENTRIES = [
     ("ppo", "HalfCheetah-v5", "ppo-HalfCheetah-v5-1m-paired"),
     ("ppo", "Hopper-v5", "ppo-Hopper-v5-1m-paired"),
     ("ppo", "Walker2d-v5", "ppo-Walker2d-v5-1m"),
+    ("ppo", "Ant-v5", "ppo-Ant-v5-1m-paired"),
     ("trpo", "Ant-v5", "trpo-Ant-v5-1m-paired"),
     ("trpo", "HalfCheetah-v5", "trpo-HalfCheetah-v5-1m-paired"),
     ("trpo", "Hopper-v5", "trpo-Hopper-v5-1m-confirm"),
@@ -390,8 +391,8 @@ def test_tuned_entries_train_their_studys_chosen_point(algo: str, env_id: str, f
     argument, n_envs, policy, normalization, wrappers, env_kwargs), the budget aside, and the comment above it
     names the study's folder: an edit of either that the other does not follow fails here. A paired confirmation
     chooses by its verdict: TRPO Ant-v5's kept its base (RL Zoo's point), which was not its best trial (3685.1
-    against trial 1's 3843.4, whose paired interval contains 0), TRPO HalfCheetah-v5's a sampled point, PPO
-    Hopper-v5's the candidate beside it (the entry shipped before the study, ppo-Hopper-v5-1m-preset)."""
+    against trial 1's 3843.4, whose paired interval contains 0), TRPO HalfCheetah-v5's and PPO Ant-v5's a sampled
+    point, PPO Hopper-v5's the candidate beside it (the entry shipped before the study, ppo-Hopper-v5-1m-preset)."""
     shipped = ZOO_CONFIGS / f"{algo}.yml"
     study = ZOO_CONFIGS.parent / "docs" / "studies" / folder
     entry, chosen = (

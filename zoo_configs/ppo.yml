@@ -172,13 +172,44 @@ Walker2d-v5:
   max_grad_norm: 1
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-# From the locomotion preset.
-# Measured (one seed, short budget; not converged): return -1.4 +/- 10.4 over 10
-#   deterministic episodes after 100k steps, 120 s of training on a shared 2-core machine (2026-12):
-#   sb3-trust train --algo ppo --env Ant-v5 --config zoo_configs/ppo.yml --seed 0 --n-timesteps 100000
+# Trial 15 of the 1M-step study (issue 16), kept by its paired confirmation, docs/studies/ppo-Ant-v5-1m-paired/:
+# rollouts of 512 steps in one minibatch for 9 epochs, a linear learning rate from 1.0e-3, log_std_init -0.82, on
+# RL Zoo's network (SB3's 64-64 Tanh) and normalization, without the contact forces in the observation as the
+# study's base (RL Zoo's hyperparams/ppo.yml Ant-v4, SB3's PPO defaults) and TRPO's Ant-v5 entry.
+#   The study: scripts/tune_mujoco.sh ppo:Ant-v5:1m, i.e. sb3-trust tune --algo ppo --env Ant-v5
+#   --config docs/studies/ppo-Ant-v5-1m/base.yml --n-trials 20 --max-trials 20 --n-timesteps 1000000
+#   --objective last --n-eval-episodes 10 --fixed net_arch normalize_observations normalize_rewards --n-jobs 1
+#   --output docs/studies/ppo-Ant-v5-1m, one worker then two (task search from RL Zoo's point, TPE, median pruner):
+#   1M steps on one seed per trial (seeds 0-20), the last of 5 evaluations of 10 episodes. RL Zoo's point (trial 0)
+#   782.3; the best, trials 15 and 13, 3025.3 and 2338.7. 15 complete, 5 pruned, 1 failed (its worker stopped).
+#   2026-12-24, 10:58-11:12 and 12:43-13:14, commit 3bd4b4d.
+#   The paired confirmation, scripts/tune_mujoco.sh ppo:Ant-v5:1m-preset ppo:Ant-v5:1m-paired (each point on
+#   seeds 2000-2004, unpruned, the mean of the last evaluations; 2026-12-24, 13:27-13:39 and 13:58-14:47, commits
+#   f0675a9-0b96ffa; scripts/confirm_verdict.py docs/studies/ppo-Ant-v5-1m-paired
+#   --candidate docs/studies/ppo-Ant-v5-1m-preset):
+#   RL Zoo's point 3018.1, this entry 4128.3 (3244.5 to 4927.8), trial 13's point 1963.2, the locomotion preset
+#   (docs/studies/ppo-Ant-v5-1m-preset/) 1.7; minus RL Zoo's point, paired: +1110.3 [+544.2, +1910.4],
+#   -1054.9 [-1360.2, -691.8], -3016.4 [-3460.0, -2569.6].
+# It replaces the locomotion preset's entry, which never walked at 1M steps.
 Ant-v5:
-  <<: *locomotion
+  normalize: true
+  n_envs: 1
   n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  learning_rate: lin_0.0010093485956882858
+  n_steps: 512
+  batch_size: 512
+  n_epochs: 9
+  gamma: 0.9962980212904283
+  gae_lambda: 0.9112677999691928
+  clip_range: 0.24303757574783175
+  normalize_advantage: minibatch
+  ent_coef: 0.006547834389672447
+  vf_coef: 0.6719953760563265
+  max_grad_norm: 0.7371126628843194
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-0.8219343679693446)"
+  env_kwargs:
+    include_cfrc_ext_in_observation: false
 
 # From the locomotion preset.
 # Measured (one seed, short budget; not converged): return 43.6 +/- 1.6 over 10
