@@ -758,3 +758,56 @@ ef71977dd003:
     non_finite: raise
     stats_window_size: 100
     policy_kwargs: dict(normalize_observations=True, normalize_rewards=True)
+912a970e0747:
+  algo: ppo
+  env: Ant-v5
+  entry: sb3-trust
+  source: zoo_configs/ppo.yml Ant-v5
+  entry_as_given:
+    normalize: true
+    n_envs: 1
+    n_timesteps: 1000000.0
+    policy: MlpPolicy
+    learning_rate: lin_0.0010093485956882858
+    n_steps: 512
+    batch_size: 512
+    n_epochs: 9
+    gamma: 0.9962980212904283
+    gae_lambda: 0.9112677999691928
+    clip_range: 0.24303757574783175
+    normalize_advantage: minibatch
+    ent_coef: 0.006547834389672447
+    vf_coef: 0.6719953760563265
+    max_grad_norm: 0.7371126628843194
+    policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-0.8219343679693446)
+    env_kwargs:
+      include_cfrc_ext_in_observation: false
+  resolved:
+    n_timesteps: 1000000
+    n_envs: 1
+    policy: MlpPolicy
+    env_kwargs:
+      include_cfrc_ext_in_observation: false
+    learning_rate: lin_0.0010093485956882858
+    n_steps: 512
+    batch_size: 512
+    n_epochs: 9
+    gamma: 0.9962980212904283
+    gae_lambda: 0.9112677999691928
+    clip_range: 0.24303757574783175
+    clip_range_vf: null
+    normalize_advantage: minibatch
+    ent_coef: 0.006547834389672447
+    vf_coef: 0.6719953760563265
+    max_grad_norm: 0.7371126628843194
+    use_sde: false
+    sde_sample_freq: -1
+    rollout_buffer_class: null
+    rollout_buffer_kwargs: null
+    target_kl: null
+    desired_kl: null
+    critic_learning_rate: null
+    non_finite: raise
+    stats_window_size: 100
+    policy_kwargs: dict(normalize_observations=True, normalize_rewards=True, net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh,
+      log_std_init=-0.8219343679693446)
